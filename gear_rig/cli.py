@@ -1,0 +1,111 @@
+"""The ``gear-rig`` command (no rclpy import unless a ROS subcommand runs).
+
+A user's mistake (bad configuration, missing file, bad option value) ends with exit status 2
+and one line on stderr, never a traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from .core.errors import GearRigError
+
+MODEL_HELP = ("elastic (default): the shaft-web-ring model; dem: the same with web and rim at "
+              "E = 2.1e18 Pa; rgm: the rigid-gear rotor model")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit status 2
+        sys.stderr.write(f"gear-rig: error: {message}\n")
+        raise SystemExit(2)
+
+
+def _config_args(p: argparse.ArgumentParser, model: bool = True) -> None:
+    p.add_argument("config", help="YAML configuration (presets in config/)")
+    if model:
+        p.add_argument("--model", default="elastic", choices=("elastic", "dem", "rgm"),
+                       help=MODEL_HELP)
+    p.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="KEY.PATH=VALUE",
+                   help="override a configuration field (value read as YAML; list items by "
+                        "index, e.g. pinion.shaft.radii.1=0.012); repeatable")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: >= 1")
+    return v
+
+
+def _nonneg_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not v >= 0.0 or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: a finite "
+                                         f"number >= 0")
+    return v
+
+
+def parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="gear-rig", description="Virtual test rig for thin-web helical gear pairs.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    m = sub.add_parser("modes", help="natural frequencies and mode shapes")
+    _config_args(m)
+    m.add_argument("--count", type=_positive_int, default=20, help="number of modes (default 20)")
+    m.add_argument("--fmax", type=_nonneg_float, help="all modes up to this frequency (Hz)")
+    m.add_argument("--speed", type=_nonneg_float,
+                   help="shaft speed (rad/s; default: the configuration's operating.speed); at "
+                        "a speed the frequencies are given in the stationary frame")
+    m.add_argument("--json", action="store_true", help="print one JSON object")
+    m.add_argument("--plot", metavar="DIR", help="draw mode shapes into DIR (PNG)")
+    m.add_argument("--save", metavar="FILE", help="save the result (NPZ, with shapes)")
+    m.set_defaults(func=_cmd_modes)
+    return p
+
+
+def _cmd_modes(args) -> int:
+    from .core import config, model, modal
+    cfg = config.load(args.config, args.overrides)
+    mdl = model.build(cfg, args.model)
+    res = modal.modes(mdl, count=args.count, fmax=args.fmax, speed=args.speed)
+    if args.save:
+        res.save(args.save)
+    if args.plot:
+        from . import plotting
+        files = plotting.mode_shapes(mdl, res, args.plot)
+        if not args.json:
+            print(f"{len(files)} mode-shape figures in {args.plot}")
+    if args.json:
+        print(json.dumps(res.to_dict()))
+        return 0
+    where = {"rest": "at rest", "stationary": f"at {res.speed:g} rad/s, seen from the "
+                                                f"stationary frame"}[res.frame]
+    print(f"{cfg.name}: model {res.model}, {res.dof} DOF, {len(res.frequency_hz)} modes {where}")
+    print(f"{'#':>3} {'f (Hz)':>11} {'zeta':>8}  {'family':<15} {'n':>3}  whirl")
+    for i, f in enumerate(res.frequency_hz):
+        n = res.nodal_diameters[i]
+        print(f"{i + 1:>3} {f:>11.3f} {res.damping_ratio[i]:>8.4f}  {res.family[i]:<15} "
+              f"{'-' if n is None else n:>3}  {res.whirl[i] or ''}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except GearRigError as exc:
+        sys.stderr.write(f"gear-rig: error: {exc}\n")
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,423 @@
+"""Configuration: YAML or dict -> frozen dataclasses, validated once at the edge.
+
+Every field is declared once below with its unit and its allowed range; :func:`load` and
+:func:`from_dict` check types, ranges and unknown or missing fields and raise
+:class:`ConfigError` naming the dotted field path, the value and what is allowed.
+
+Overrides (``--set`` on the command line) use one syntax, ``key.path=value``: the path walks
+mappings by key and lists by 0-based index (``pinion.shaft.radii.1=0.012``); the value is read as
+YAML, so ``pinion.shaft.radii=[0.01, 0.012]`` replaces a whole list and ``web.material=soft``
+a string.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Optional, Union
+
+import yaml
+
+from .errors import ConfigError
+
+# --- field helpers ---------------------------------------------------------------------------
+
+
+def _f(default=dataclasses.MISSING, *, gt=None, ge=None, lt=None, le=None, choices=None,
+       min_items=None, unit="", doc=""):
+    """A dataclass field carrying its constraints (checked by :func:`_check`)."""
+    meta = dict(gt=gt, ge=ge, lt=lt, le=le, choices=choices, min_items=min_items, unit=unit,
+                doc=doc)
+    if default is dataclasses.MISSING:
+        return field(metadata=meta)
+    if isinstance(default, (list, dict)):
+        return field(default_factory=lambda d=default: type(d)(d), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+def _allowed(meta) -> str:
+    parts = []
+    if meta.get("choices") is not None:
+        parts.append("one of " + ", ".join(map(str, meta["choices"])))
+    for key, word in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+        if meta.get(key) is not None:
+            parts.append(f"{word} {meta[key]}")
+    if meta.get("min_items") is not None:
+        parts.append(f"at least {meta['min_items']} items")
+    return " and ".join(parts)
+
+
+# --- schema ----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Material:
+    """Isotropic linear-elastic material (SI)."""
+    E: float = _f(gt=0.0, unit="Pa", doc="Young's modulus")
+    rho: float = _f(gt=0.0, unit="kg/m^3", doc="density")
+    nu: float = _f(ge=0.0, lt=0.5, doc="Poisson's ratio")
+
+    @property
+    def G(self) -> float:
+        """Shear modulus E / (2 (1 + nu))."""
+        return self.E / (2.0 * (1.0 + self.nu))
+
+
+@dataclass(frozen=True)
+class Shaft:
+    """A stepped shaft along x, starting at x = 0: segment i has ``lengths[i]``, ``radii[i]``.
+
+    ``nodes`` is the total node count; elements are shared out among segments in proportion to
+    their length (at least one each), so a node falls on every segment joint.  The gear body
+    sits at the joint after segment ``gear_after_segment`` (1-based: 1 = between segments 1
+    and 2, as in the paper).
+    """
+    lengths: tuple[float, ...] = _f(gt=0.0, min_items=1, unit="m")
+    radii: tuple[float, ...] = _f(gt=0.0, min_items=1, unit="m")
+    nodes: int = _f(30, ge=3, le=2000)
+    material: str = _f("steel")
+    gear_after_segment: int = _f(1, ge=0)
+
+
+@dataclass(frozen=True)
+class Web:
+    """The web: an annular plate of ``thickness`` from ``inner_radius`` (default: the shaft's
+    radius at the gear) to ``outer_radius`` = R_W, mid-plane at the gear node."""
+    thickness: float = _f(gt=0.0, unit="m")
+    outer_radius: float = _f(gt=0.0, unit="m")
+    inner_radius: Optional[float] = _f(None, gt=0.0, unit="m")
+    radial_elements: int = _f(10, ge=1, le=200)
+    circumferential_elements: int = _f(30, ge=6, le=720)
+    material: str = _f("steel")
+
+
+@dataclass(frozen=True)
+class Rim:
+    """The rim: a ring whose neutral line is the web's outer radius R_W (the paper's joint,
+    §2.3.4), rectangular section ``radial_thickness`` (H_R) x ``axial_width`` (B_R)."""
+    radial_thickness: float = _f(gt=0.0, unit="m")
+    axial_width: float = _f(gt=0.0, unit="m")
+    nodes: int = _f(50, ge=6, le=2000)
+    material: str = _f("steel")
+
+
+@dataclass(frozen=True)
+class Support:
+    """An end condition or bearing at a shaft node.
+
+    ``at``: ``start``, ``end`` or a 0-based shaft node index.  ``type``: ``clamped`` (all six
+    DOFs fixed), ``simply_supported`` (translations fixed), ``bearing`` (springs on the DOFs the
+    paper's bearings act on, u_x, u_y, u_z, th_y, th_z; N/m and N m/rad).
+    """
+    at: Union[str, int] = _f()
+    type: str = _f(choices=("clamped", "simply_supported", "bearing"))
+    k_ux: float = _f(0.0, ge=0.0, unit="N/m")
+    k_uy: float = _f(0.0, ge=0.0, unit="N/m")
+    k_uz: float = _f(0.0, ge=0.0, unit="N/m")
+    k_thy: float = _f(0.0, ge=0.0, unit="N m/rad")
+    k_thz: float = _f(0.0, ge=0.0, unit="N m/rad")
+
+
+@dataclass(frozen=True)
+class Body:
+    """One gear body: its shaft, web, rim and supports."""
+    shaft: Shaft = _f()
+    web: Web = _f()
+    rim: Rim = _f()
+    supports: tuple[Support, ...] = _f(min_items=1)
+
+
+@dataclass(frozen=True)
+class Operating:
+    """Operating point: shaft speed about +x (rad/s)."""
+    speed: float = _f(0.0, ge=0.0, le=1.0e5, unit="rad/s")
+
+
+@dataclass(frozen=True)
+class Damping:
+    """Rayleigh damping C_d = alpha M + beta K_structure (paper eq. 36)."""
+    alpha: float = _f(0.0, ge=0.0, unit="1/s")
+    beta: float = _f(0.0, ge=0.0, unit="s")
+
+
+@dataclass(frozen=True)
+class Config:
+    """A whole rig configuration."""
+    name: str = _f()
+    materials: dict = _f()          # name -> Material
+    pinion: Body = _f()
+    operating: Operating = field(default_factory=Operating, metadata={})
+    damping: Damping = field(default_factory=Damping, metadata={})
+
+    def material(self, name: str) -> Material:
+        return self.materials[name]
+
+
+# --- loading ---------------------------------------------------------------------------------
+
+def _type_name(tp) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def _convert(value, tp, path: str, meta: dict):
+    """Convert ``value`` to type ``tp`` or raise ConfigError naming ``path``."""
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin in (Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for alt in (a for a in args if a is not type(None)):
+            try:
+                return _convert(value, alt, path, meta)
+            except ConfigError as exc:
+                errors.append(exc)
+        raise errors[-1]
+    if dataclasses.is_dataclass(tp):
+        return _build(tp, value, path)
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{path}: {value!r} is not a list; allowed: a list of "
+                              f"{_type_name(args[0])}")
+        items = tuple(_convert(v, args[0], f"{path}.{i}", {**meta, "min_items": None})
+                      for i, v in enumerate(value))
+        _check(items, path, meta)
+        return items
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            value = _parse_number(value, path, meta)
+        value = float(value)
+        if not math.isfinite(value):
+            raise ConfigError(f"{path}: {value!r} is not a finite number; allowed: "
+                              f"{_allowed(meta) or 'a finite number'}")
+        _check(value, path, meta)
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                value = int(value)
+            else:
+                raise ConfigError(f"{path}: {value!r} is not a whole number; allowed: "
+                                  f"{_allowed(meta) or 'an integer'}")
+        _check(value, path, meta)
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{path}: {value!r} is not a string")
+        _check(value, path, meta)
+        return value
+    raise TypeError(f"unsupported schema type {tp} at {path}")  # a bug in the schema
+
+
+def _parse_number(value, path, meta):
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            pass
+    raise ConfigError(f"{path}: {value!r} is not a number; allowed: "
+                      f"{_allowed(meta) or 'a number'}")
+
+
+def _check(value, path: str, meta: dict) -> None:
+    bad = False
+    if meta.get("choices") is not None and value not in meta["choices"]:
+        bad = True
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        for key, ok in (("gt", lambda a, b: a > b), ("ge", lambda a, b: a >= b),
+                        ("lt", lambda a, b: a < b), ("le", lambda a, b: a <= b)):
+            if meta.get(key) is not None and not ok(value, meta[key]):
+                bad = True
+    if meta.get("min_items") is not None and isinstance(value, tuple) \
+            and len(value) < meta["min_items"]:
+        bad = True
+    if bad:
+        raise ConfigError(f"{path}: {value!r} is not allowed; allowed: {_allowed(meta)}")
+
+
+def _build(cls, data, path: str):
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path or 'config'}: {data!r} is not a mapping; allowed: a mapping "
+                          f"with fields {', '.join(f.name for f in dataclasses.fields(cls))}")
+    hints = typing.get_type_hints(cls)
+    known = {f.name: f for f in dataclasses.fields(cls)}
+    for key in data:
+        if key not in known:
+            raise ConfigError(f"{_join(path, key)}: unknown field; allowed fields: "
+                              f"{', '.join(known)}")
+    kwargs = {}
+    for name, fld in known.items():
+        sub = _join(path, name)
+        if name not in data:
+            if fld.default is dataclasses.MISSING and fld.default_factory is dataclasses.MISSING:
+                raise ConfigError(f"{sub}: missing; allowed: {_describe(hints[name], fld)}")
+            continue
+        if cls is Config and name == "materials":
+            kwargs[name] = _materials(data[name], sub)
+        else:
+            kwargs[name] = _convert(data[name], hints[name], sub, dict(fld.metadata))
+    return cls(**kwargs)
+
+
+def _describe(tp, fld) -> str:
+    meta = dict(fld.metadata)
+    unit = f" ({meta['unit']})" if meta.get("unit") else ""
+    allowed = _allowed(meta)
+    return (f"{_type_name(tp)}{unit}" + (f", {allowed}" if allowed else "")
+            + (f": {meta['doc']}" if meta.get("doc") else ""))
+
+
+def _materials(data, path):
+    if not isinstance(data, dict) or not data:
+        raise ConfigError(f"{path}: {data!r} is not allowed; allowed: a mapping of material "
+                          f"names to {{E, rho, nu}}")
+    return {str(k): _build(Material, v, _join(path, str(k))) for k, v in data.items()}
+
+
+def _join(path: str, key) -> str:
+    return f"{path}.{key}" if path else str(key)
+
+
+def _cross_check(cfg: Config) -> None:
+    """Checks that span fields (geometry that fits, materials that exist)."""
+    body, p = cfg.pinion, "pinion"
+    sh = body.shaft
+    if len(sh.lengths) != len(sh.radii):
+        raise ConfigError(f"{p}.shaft.radii: {len(sh.radii)} values for {len(sh.lengths)} "
+                          f"segments; allowed: one radius per entry of {p}.shaft.lengths")
+    if not 1 <= sh.gear_after_segment <= len(sh.lengths) - 1 and len(sh.lengths) > 1:
+        raise ConfigError(f"{p}.shaft.gear_after_segment: {sh.gear_after_segment} is not allowed;"
+                          f" allowed: 1 to {len(sh.lengths) - 1} (a joint between segments)")
+    if len(sh.lengths) == 1 and sh.gear_after_segment not in (0, 1):
+        raise ConfigError(f"{p}.shaft.gear_after_segment: {sh.gear_after_segment} is not allowed;"
+                          f" allowed: 0 (start) or 1 (end) for a one-segment shaft")
+    if sh.nodes - 1 < len(sh.lengths):
+        raise ConfigError(f"{p}.shaft.nodes: {sh.nodes} is too few; allowed: at least "
+                          f"{len(sh.lengths) + 1} (one element per segment)")
+    web, rim = body.web, body.rim
+    r_in = web_inner_radius(cfg)
+    if web.outer_radius <= r_in:
+        raise ConfigError(f"{p}.web.outer_radius: {web.outer_radius!r} is not allowed; allowed: "
+                          f"> the web's inner radius {r_in!r} m")
+    if rim.radial_thickness / 2.0 >= web.outer_radius - r_in:
+        raise ConfigError(f"{p}.rim.radial_thickness: {rim.radial_thickness!r} is not allowed; "
+                          f"allowed: < 2 x (web outer radius - inner radius) = "
+                          f"{2 * (web.outer_radius - r_in):.6g} m")
+    for where, name in ((f"{p}.shaft.material", sh.material), (f"{p}.web.material", web.material),
+                        (f"{p}.rim.material", rim.material)):
+        if name not in cfg.materials:
+            raise ConfigError(f"{where}: {name!r} is not a defined material; allowed: "
+                              f"{', '.join(cfg.materials)}")
+    n_nodes = sh.nodes
+    for i, s in enumerate(body.supports):
+        if isinstance(s.at, str) and s.at not in ("start", "end"):
+            raise ConfigError(f"{p}.supports.{i}.at: {s.at!r} is not allowed; allowed: start, "
+                              f"end or a shaft node index 0..{n_nodes - 1}")
+        if isinstance(s.at, int) and not 0 <= s.at < n_nodes:
+            raise ConfigError(f"{p}.supports.{i}.at: {s.at!r} is not allowed; allowed: start, "
+                              f"end or a shaft node index 0..{n_nodes - 1}")
+
+
+def web_inner_radius(cfg: Config) -> float:
+    """The web's bore radius: given, or the shaft radius of the segment before the gear."""
+    body = cfg.pinion
+    if body.web.inner_radius is not None:
+        return body.web.inner_radius
+    k = max(body.shaft.gear_after_segment - 1, 0)
+    return body.shaft.radii[min(k, len(body.shaft.radii) - 1)]
+
+
+def from_dict(data: dict) -> Config:
+    """Build and validate a :class:`Config` from a plain mapping."""
+    cfg = _build(Config, data, "")
+    _cross_check(cfg)
+    return cfg
+
+
+def read_yaml(path: str | Path) -> dict:
+    """Read a YAML mapping; ConfigError for a missing file or bad YAML."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"config file {str(p)!r}: not found; allowed: a path to a YAML file "
+                          f"(presets are in config/)")
+    try:
+        data = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError(f"config file {str(p)!r}: not valid YAML{where}; allowed: a YAML "
+                          f"mapping") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"config file {str(p)!r}: not a text file; allowed: a YAML mapping") \
+            from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"config file {str(p)!r}: holds {type(data).__name__}, not a mapping; "
+                          f"allowed: a YAML mapping of fields")
+    return data
+
+
+def apply_overrides(data: dict, overrides: list[str] | tuple[str, ...]) -> dict:
+    """Apply ``key.path=value`` overrides (value parsed as YAML) to a copy of ``data``."""
+    import copy
+    data = copy.deepcopy(data)
+    for item in overrides:
+        if "=" not in item:
+            raise ConfigError(f"--set {item!r}: not of the form key.path=value")
+        key, _, raw = item.partition("=")
+        parts = [k for k in key.strip().split(".")]
+        if not key.strip() or any(not k for k in parts):
+            raise ConfigError(f"--set {item!r}: empty key; allowed: key.path=value")
+        try:
+            value = yaml.safe_load(raw) if raw.strip() else ""
+        except yaml.YAMLError:
+            raise ConfigError(f"--set {item!r}: value {raw!r} is not valid YAML") from None
+        node = data
+        for depth, k in enumerate(parts):
+            last = depth == len(parts) - 1
+            where = ".".join(parts[:depth + 1])
+            if isinstance(node, list):
+                if not k.isdigit() or int(k) >= len(node):
+                    raise ConfigError(f"--set {where}: index {k!r} is not allowed; allowed: "
+                                      f"0..{len(node) - 1}")
+                k = int(k)
+                if last:
+                    node[k] = value
+                else:
+                    node = node[k]
+            elif isinstance(node, dict):
+                if last:
+                    node[k] = value
+                else:
+                    if k not in node or node[k] is None:
+                        node[k] = {}
+                    node = node[k]
+            else:
+                raise ConfigError(f"--set {where}: {'.'.join(parts[:depth])} is a value, not a "
+                                  f"mapping or list")
+    return data
+
+
+def load(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Config:
+    """Read, override and validate a configuration file."""
+    return from_dict(apply_overrides(read_yaml(path), overrides))
+
+
+def to_dict(cfg) -> Any:
+    """The configuration back as plain data (for manifests and saved results)."""
+    if dataclasses.is_dataclass(cfg):
+        return {f.name: to_dict(getattr(cfg, f.name)) for f in dataclasses.fields(cfg)}
+    if isinstance(cfg, dict):
+        return {k: to_dict(v) for k, v in cfg.items()}
+    if isinstance(cfg, tuple):
+        return [to_dict(v) for v in cfg]
+    return cfg
+
+
+def with_materials(cfg: Config, **changes) -> Config:
+    """A copy of ``cfg`` with the named materials replaced (used by ``--model dem``)."""
+    mats = dict(cfg.materials)
+    mats.update(changes)
+    return dataclasses.replace(cfg, materials=mats)

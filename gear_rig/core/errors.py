@@ -1,0 +1,17 @@
+"""Error hierarchy: a user's mistake is a ConfigError (exit status 2, one line, no traceback)."""
+
+
+class GearRigError(Exception):
+    """Base of every error gear_rig raises on purpose."""
+
+
+class ConfigError(GearRigError):
+    """Bad configuration or input: the message names the field, the value and what is allowed."""
+
+
+class ModelError(GearRigError):
+    """A configuration that is valid field by field but cannot be built into a model."""
+
+
+class SolverError(GearRigError):
+    """A numerical solve that failed (eigen-solver not converged, singular system)."""

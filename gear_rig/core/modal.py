@@ -1,0 +1,294 @@
+"""Modal analysis: undamped modes and the gyroscopic quadratic eigenproblem.
+
+At rest and with proportional (Rayleigh) damping the modes solve ``K phi = w^2 M phi`` (sparse
+shift-invert Lanczos) and each has ``zeta = alpha / (2 w) + beta w / 2``.  At a speed the
+rotating-frame equations ``M q'' + C q' + K q = 0`` (model.py) are solved as the linearised
+pencil ``A z = lambda B z``, ``A = [[0, I], [-K, -C]]``, ``B = [[I, 0], [0, M]]``,
+``z = [q, lambda q]`` (shift-invert Arnoldi): ``f = Im(lambda) / 2 pi`` is the damped frequency,
+``zeta = -Re(lambda) / |lambda|``.
+
+Rotating-frame frequencies are seen from the stationary frame as ``f +- k Omega / 2 pi``: k = 1
+for shaft whirl, k = n for an n-nodal-diameter wave; the sign is the wave's sense of rotation
+(forward +, backward -), found from the circular components of the mode shape.  Modes are
+classified by kinetic-energy shares (:func:`classify`).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .dofs import NDOF, TX, TY, TZ, UX, UY, UZ
+from .errors import SolverError
+from .model import Model
+
+FAMILIES = ("torsional", "axial", "lateral", "rocking", "umbrella", "nodal-diameter",
+            "in-plane", "shaft-bending", "coupled")
+RIGID_HZ = 1e-2          # modes below this are rigid-body (zero-frequency) modes: left out
+DOMINANT = 0.5           # an energy share above this names the family
+
+
+@dataclass
+class ModalResult:
+    """Modes of one model: ascending frequency, zero-frequency modes left out.
+
+    ``shapes`` holds the full-size (all DOFs, constraints expanded) shapes as columns, complex
+    when solved at a speed; ``frequency_hz`` are seen from ``frame``; ``frequency_rotating_hz``
+    in the body frame (equal at rest).
+    """
+
+    model: str
+    speed: float
+    dof: int
+    frame: str
+    frequency_hz: np.ndarray
+    frequency_rotating_hz: np.ndarray
+    damping_ratio: np.ndarray
+    family: list
+    nodal_diameters: list
+    whirl: list
+    shapes: np.ndarray
+    dofmap: dict = field(default_factory=dict)
+
+    def to_dict(self, shapes: bool = False) -> dict:
+        out = {"model": self.model, "dof": int(self.dof), "speed_rad_s": float(self.speed),
+               "frame": self.frame, "modes": []}
+        for i, f in enumerate(self.frequency_hz):
+            out["modes"].append({
+                "index": i + 1, "frequency_hz": float(f),
+                "frequency_rotating_hz": float(self.frequency_rotating_hz[i]),
+                "damping_ratio": float(self.damping_ratio[i]), "family": self.family[i],
+                "nodal_diameters": self.nodal_diameters[i], "whirl": self.whirl[i]})
+        if shapes:
+            out["dofmap"] = self.dofmap
+        return out
+
+    def save(self, path: str | Path) -> None:
+        meta = self.to_dict(shapes=True)
+        np.savez_compressed(path, shapes=self.shapes, meta=json.dumps(meta))
+
+    @classmethod
+    def load(cls, path: str | Path) -> "ModalResult":
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            shapes = z["shapes"]
+        m = meta["modes"]
+        return cls(meta["model"], meta["speed_rad_s"], meta["dof"], meta["frame"],
+                   np.array([x["frequency_hz"] for x in m]),
+                   np.array([x["frequency_rotating_hz"] for x in m]),
+                   np.array([x["damping_ratio"] for x in m]), [x["family"] for x in m],
+                   [x["nodal_diameters"] for x in m], [x["whirl"] for x in m], shapes,
+                   meta.get("dofmap", {}))
+
+
+def _undamped(M, K, k: int, sigma: float):
+    n = M.shape[0]
+    if n <= max(3 * k, 200):
+        w2, V = la.eig(K.toarray(), M.toarray())
+        ok = np.isfinite(w2)
+        w2, V = w2[ok].real, V[:, ok].real
+        order = np.argsort(w2)
+        return w2[order][:k], V[:, order][:, :k]
+    try:
+        w2, V = spla.eigsh(K, k=k, M=M, sigma=sigma, which="LM")
+    except (RuntimeError, spla.ArpackNoConvergence) as exc:
+        raise SolverError(f"eigen-solver did not converge ({exc}); try fewer modes") from None
+    order = np.argsort(w2)
+    return w2[order], V[:, order]
+
+
+def _quadratic(M, C, K, k: int, sigma: float):
+    n = M.shape[0]
+    eye = sp.identity(n, format="csc")
+    A = sp.bmat([[None, eye], [-K, -C]], format="csc")
+    B = sp.bmat([[eye, None], [None, M]], format="csc")
+    if 2 * n <= max(6 * k, 400):
+        lam, Z = la.eig(A.toarray(), B.toarray())
+        ok = np.isfinite(lam)
+        lam, Z = lam[ok], Z[:, ok]
+    else:
+        lu = spla.splu((A - sigma * B).tocsc())
+        op = spla.LinearOperator(A.shape, matvec=lambda v: lu.solve(B @ v), dtype=float)
+        try:
+            mu, Z = spla.eigs(op, k=min(2 * k + 2, 2 * n - 2), which="LM")
+        except (RuntimeError, spla.ArpackNoConvergence) as exc:
+            raise SolverError(f"eigen-solver did not converge ({exc}); try fewer modes") \
+                from None
+        lam = sigma + 1.0 / mu
+    keep = lam.imag >= -1e-9 * np.abs(lam)
+    lam, Z = lam[keep], Z[:n, keep]
+    order = np.argsort(np.abs(lam.imag))
+    return lam[order], Z[:, order]
+
+
+def modes(model: Model, count: int = 20, fmax: float | None = None,
+          speed: float | None = None) -> ModalResult:
+    """The first ``count`` non-rigid modes (or all up to ``fmax`` Hz) at ``speed`` (rad/s,
+    default: the configuration's operating speed)."""
+    speed = model.config.operating.speed if speed is None else float(speed)
+    M, C, K = model.reduced(speed)
+    n = M.shape[0]
+    d = model.config.damping
+    sigma = -1.0  # rad^2/s^2: below every eigenvalue, so K - sigma M is regular
+    k = min(count + 8, n - 2)
+    while True:
+        if speed == 0.0:
+            w2, V = _undamped(M, K, k, sigma)
+            w = np.sqrt(np.clip(w2, 0.0, None))
+            f_rot = w / (2 * np.pi)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                zeta = np.where(w > 0, d.alpha / (2 * w) + d.beta * w / 2, 0.0)
+        else:
+            lam, V = _quadratic(M, C, K, k, sigma)
+            f_rot = np.abs(lam.imag) / (2 * np.pi)
+            zeta = -lam.real / np.maximum(np.abs(lam), 1e-300)
+        elastic = f_rot > RIGID_HZ
+        enough = (fmax is None and elastic.sum() >= count) or \
+                 (fmax is not None and len(f_rot) and f_rot.max() > fmax)
+        if enough or k >= n - 2:
+            break
+        k = min(2 * k, n - 2)
+    f_rot, zeta, V = f_rot[elastic], zeta[elastic], V[:, elastic]
+    if fmax is not None:
+        sel = f_rot <= fmax
+    else:
+        sel = np.arange(len(f_rot)) < count
+    f_rot, zeta, V = f_rot[sel], zeta[sel], V[:, sel]
+    shapes = model.T @ V
+    fam, nd, order_k, whirl_sense = zip(*(classify(model, shapes[:, i])
+                                          for i in range(shapes.shape[1]))) \
+        if shapes.shape[1] else ((), (), (), ())
+    if speed == 0.0:
+        f_stat, whirl, frame = f_rot, [None] * len(f_rot), "rest"
+    else:
+        f_stat, whirl = _stationary(f_rot, order_k, whirl_sense, speed)
+        frame = "stationary"
+    order = np.argsort(f_stat, kind="stable")
+    pick = lambda seq: [seq[i] for i in order]  # noqa: E731
+    return ModalResult(model.kind, speed, model.n_free, frame, np.asarray(f_stat)[order],
+                       f_rot[order], zeta[order], pick(fam), pick(nd), pick(whirl),
+                       shapes[:, order], model.dofmap.to_dict())
+
+
+def _stationary(f_rot, order_k, sense, speed):
+    """Rotating-frame frequencies seen from the stationary frame (f + s k Omega/2pi)."""
+    f_out, whirl = [], []
+    for f, n, s in zip(f_rot, order_k, sense):
+        k = n if (n and s) else 0
+        fs = f + s * k * speed / (2 * np.pi) if k else f
+        if k and fs < 0:
+            fs, s = -fs, -s
+        f_out.append(abs(fs))
+        whirl.append(None if not k else ("forward" if s > 0 else "backward"))
+    return np.asarray(f_out), whirl
+
+
+def energy_shares(model: Model, phi: np.ndarray) -> dict:
+    """Kinetic-energy shares of a full-size mode shape (each / the total).
+
+    Shaft: axial (u_x), torsion (th_x), lateral (u_y, u_z, th_y, th_z) from the shaft's own
+    mass matrix.  Gear body: its motion split, in its mass metric, into the rigid motion of the
+    gear node's frame (axial, torsional, lateral, tilt) and a deformation, which is split into
+    out-of-plane (u_x, th_y, th_z) and in-plane parts; ``deform_n`` is the deformation's dominant
+    nodal-diameter count (Fourier in the body nodes' angle).
+    """
+    e_tot = float(np.real(np.vdot(phi, model.mats["M"] @ phi)))
+    dm = model.dofmap
+    sd = dm.dofs(model.shaft_nodes)
+    ps = phi[sd]
+    es = np.real(np.conj(ps) * (model.info["shaft_M"] @ ps))
+    kind = sd % NDOF
+    out = {"shaft_ux": es[kind == UX].sum(), "shaft_thx": es[kind == TX].sum(),
+           "shaft_lat": es[np.isin(kind, (UY, UZ, TY, TZ))].sum()}
+    b = model.info["body"]
+    p = phi[b["dofs"]]
+    Mb, R = b["M"], b["rigid"]
+    Mr = R.T @ (Mb @ R)
+    r = np.linalg.solve(Mr, R.T @ (Mb @ p))
+    er = np.real(np.conj(r) * (Mr @ r))
+    out.update(body_ux=er[UX], body_thx=er[TX], body_lat=er[UY] + er[UZ],
+               body_tilt=er[TY] + er[TZ])
+    d = p - R @ r
+    ed = np.real(np.conj(d) * (Mb @ d))
+    kd = np.arange(len(d)) % NDOF
+    out["deform_oop"] = ed[np.isin(kd, (UX, TY, TZ))].sum()
+    out["deform_inplane"] = ed[np.isin(kd, (UY, UZ, TX))].sum()
+    out = {k: float(v) / e_tot for k, v in out.items()}
+    out["deform_n"] = _nodal_diameters(b, d, out["deform_oop"] >= out["deform_inplane"])
+    return out
+
+
+def _nodal_diameters(body: dict, d: np.ndarray, out_of_plane: bool) -> int:
+    """Dominant circumferential harmonic of the deformation on the body's outer nodes."""
+    theta = body.get("theta")
+    if theta is None or len(theta) < 3:
+        return 0
+    rows = body["outer"]                       # positions within the body's node list
+    u = d.reshape(-1, NDOF)[rows]
+    if out_of_plane:
+        w = u[:, UX]
+    else:                                      # radial in-plane displacement
+        th = theta[rows]
+        w = u[:, UY] * np.cos(th) + u[:, UZ] * np.sin(th)
+    th = theta[rows]
+    n_max = len(rows) // 2
+    amp = [np.abs(np.sum(w * np.exp(-1j * n * th))) for n in range(n_max + 1)]
+    return int(np.argmax(amp))
+
+
+def classify(model: Model, phi: np.ndarray):
+    """(family, nodal diameters, circumferential order k, whirl sense +1/-1/0) of a mode.
+
+    k is the order a rotating-frame frequency shifts by when seen from the stationary frame
+    (1 for lateral, rocking and shaft-bending whirl, n for nodal-diameter waves, 0 otherwise).
+
+    Energy shares: shaft axial / torsion / lateral; the gear body's rigid motion split into
+    axial, torsional, lateral and tilt; its deformation by nodal-diameter content (flexible
+    bodies).  The largest share above :data:`DOMINANT` names the family, else ``coupled``.
+    """
+    shares = energy_shares(model, phi)
+    torsional = shares["shaft_thx"] + shares["body_thx"]
+    axial = shares["shaft_ux"] + shares["body_ux"]
+    lat_body = shares["body_lat"]
+    tilt_body = shares["body_tilt"]
+    lat = shares["shaft_lat"] + lat_body + tilt_body
+    oop, inplane = shares["deform_oop"], shares["deform_inplane"]
+    sense = _whirl_sense(model, phi)
+    best = max(torsional, axial, lat, oop, inplane)
+    if best < DOMINANT:
+        return "coupled", None, 1 if lat > max(torsional, axial) else 0, sense
+    if best == torsional:
+        return "torsional", 0, 0, 0
+    if best == axial:
+        return "axial", 0, 0, 0
+    if best == lat:
+        if lat_body + tilt_body < 0.3 * lat:
+            return "shaft-bending", None, 1, sense
+        return ("lateral" if lat_body >= tilt_body else "rocking"), 1, 1, sense
+    n = int(shares["deform_n"])
+    if best == oop:
+        return ("umbrella" if n == 0 else "nodal-diameter"), n, n, sense
+    return "in-plane", n, n, sense
+
+
+def _whirl_sense(model: Model, phi: np.ndarray) -> int:
+    """+1 forward / -1 backward (about +x) from the shaft's circular lateral components."""
+    if np.isrealobj(phi) or np.allclose(phi.imag, 0.0):
+        return 0
+    dm = model.dofmap
+    n = model.shaft_nodes
+    fwd = bwd = 0.0
+    for a, b in ((UY, UZ), (TY, TZ)):
+        ya, zb = phi[dm.dofs(n, (a,))], phi[dm.dofs(n, (b,))]
+        fwd += np.sum(np.abs(ya + 1j * zb) ** 2)
+        bwd += np.sum(np.abs(ya - 1j * zb) ** 2)
+    if max(fwd, bwd) <= 1e-12 * (np.abs(phi) ** 2).sum():
+        return 0
+    # phi e^{i w t}: u_y + i u_z = (a + i b)/2 e^{iwt} + ...: forward if |a - i b| small
+    return 1 if bwd < fwd else -1
+

@@ -1,0 +1,86 @@
+"""Optional matplotlib figures from result objects (headless: Agg backend)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .core.dofs import NDOF, TX, TY, TZ, UX, UY, UZ
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _body_field(model, phi):
+    """Node positions (y, z) on the gear body and their axial displacement u_x.
+
+    A flexible body uses its own nodes; a rigid body is drawn as a disk whose u_x follows its
+    rigid motion (u_x = u_x0 + th_y z - th_z y), so nodal diameters of rocking modes show too.
+    """
+    b = model.info["body"]
+    if b.get("theta") is not None:
+        xyz = model.dofmap.xyz()[b["nodes"]]
+        u = np.real(phi[b["dofs"]]).reshape(-1, NDOF)
+        return xyz[:, 1], xyz[:, 2], u[:, UX], u[:, UY], u[:, UZ]
+    web = model.config.pinion.web
+    r = np.linspace(web.outer_radius * 0.05, web.outer_radius, 12)
+    t = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+    R, Tt = np.meshgrid(r, t)
+    y, z = (R * np.cos(Tt)).ravel(), (R * np.sin(Tt)).ravel()
+    q = np.real(phi[b["dofs"]])
+    ux = q[UX] + q[TY] * z - q[TZ] * y
+    uy = q[UY] - q[TX] * z
+    uz = q[UZ] + q[TX] * y
+    return y, z, ux, uy, uz
+
+
+def mode_shapes(model, result, outdir: str | Path) -> list[Path]:
+    """One PNG per mode: the shaft's deflection along x and the gear body's out-of-plane
+    displacement (colour) with its in-plane deformation (deformed outline)."""
+    plt = _plt()
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    xyz = model.dofmap.xyz()
+    x = xyz[model.shaft_nodes, 0]
+    files = []
+    for i, f in enumerate(result.frequency_hz):
+        phi = result.shapes[:, i]
+        phi = phi / np.max(np.abs(phi))
+        if np.iscomplexobj(phi):
+            phi = phi * np.exp(-1j * np.angle(phi[np.argmax(np.abs(phi))]))
+        u = np.real(phi[model.dofmap.dofs(model.shaft_nodes)]).reshape(-1, NDOF)
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5),
+                                     gridspec_kw={"width_ratios": [1.3, 1]})
+        for k, name in ((UX, "u_x"), (UY, "u_y"), (UZ, "u_z")):
+            a1.plot(x, u[:, k], label=name)
+        scale = max(np.abs(u[:, :3]).max(), 1e-30) / max(np.abs(u[:, 3:]).max(), 1e-30)
+        for k, name in ((TX, "th_x"), (TY, "th_y"), (TZ, "th_z")):
+            a1.plot(x, u[:, k] * scale, "--", label=f"{name} (scaled)")
+        a1.axvline(xyz[model.gear_node, 0], color="k", lw=0.5)
+        a1.set_xlabel("x (m)")
+        a1.set_ylabel("normalised shape")
+        a1.set_title("shaft")
+        a1.legend(fontsize=7, ncol=2)
+        y, z, ux, uy, uz = _body_field(model, phi)
+        tc = a2.tricontourf(y, z, ux, levels=21, cmap="coolwarm")
+        a2.tricontour(y, z, ux, levels=[0.0], colors="k", linewidths=1.2)  # nodal lines
+        span = max(np.abs(y).max(), 1e-9)
+        amp = 0.08 * span / max(np.hypot(uy, uz).max(), 1e-30)
+        a2.scatter(y + amp * uy, z + amp * uz, s=2, c="0.3")
+        fig.colorbar(tc, ax=a2, label="u_x (out of plane)")
+        a2.set_aspect("equal")
+        a2.set_title("gear body: u_x and deformed in-plane shape")
+        n = result.nodal_diameters[i]
+        fig.suptitle(f"{result.model} mode {i + 1}: {f:.2f} Hz, {result.family[i]}"
+                     + ("" if n is None else f", n = {n}")
+                     + (f", {result.whirl[i]}" if result.whirl[i] else ""))
+        path = out / f"mode_{i + 1:02d}.png"
+        fig.tight_layout()
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        files.append(path)
+    return files

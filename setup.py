@@ -1,0 +1,35 @@
+"""ament_python package gear_rig: installable with pip (venv) or colcon (ROS 2 workspace)."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "gear_rig"
+
+ROS = ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-std-msgs", "ros-jazzy-sensor-msgs",
+       "ros-jazzy-geometry-msgs", "ros-jazzy-rosgraph-msgs", "ros-jazzy-std-srvs",
+       "ros-jazzy-rcl-interfaces", "ros-jazzy-diagnostic-msgs", "ros-jazzy-ament-index-python"]
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*", "bench"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+    ],
+    python_requires=">=3.10",
+    install_requires=["numpy>=1.24", "scipy>=1.10", "pyyaml>=6", "matplotlib>=3.6"],
+    extras_require={"ros": ROS, "test": ["pytest>=7"]},
+    zip_safe=True,
+    maintainer="gear_rig developers",
+    maintainer_email="gear-rig@example.com",
+    description="Virtual test rig for thin-web helical gear pairs (ROS 2 Jazzy).",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            "gear-rig = gear_rig.cli:main",
+        ],
+    },
+)

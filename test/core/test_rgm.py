@@ -1,0 +1,74 @@
+"""RGM of the §3.1.1 modal-test piece against hand formulas (issue 2, within 1 %)."""
+import numpy as np
+import pytest
+
+from gear_rig.core import config, modal, model, rgm
+
+
+def _piece(preset):
+    cfg = config.load(preset("modal_test"))
+    return cfg, model.build(cfg, "rgm")
+
+
+def test_annulus_inertia_formulas():
+    b = rgm.annulus(7800.0, 0.01, 0.1, 0.005)
+    m = 7800.0 * np.pi * (0.1**2 - 0.01**2) * 0.005
+    assert np.isclose(b.mass, m)
+    assert np.isclose(b.Ip, m * (0.1**2 + 0.01**2) / 2)
+    assert np.isclose(b.Id, b.Ip / 2 + m * 0.005**2 / 12)
+
+
+def test_gear_body_counts_the_web_rim_overlap_in_both():
+    b = rgm.gear_body(0.005, 0.01, 0.1875, 7800.0, 0.015, 0.015, 7800.0)
+    web = 7800 * np.pi * (0.1875**2 - 0.01**2) * 0.005
+    rim = 7800 * 2 * np.pi * 0.1875 * 0.015 * 0.015
+    assert np.isclose(b.mass, web + rim)
+
+
+def test_torsional_mode_matches_rigid_disk_on_two_shafts(preset):
+    cfg, m = _piece(preset)
+    res = modal.modes(m, count=6)
+    mat = cfg.materials["steel"]
+    r = cfg.pinion.shaft.radii[0]
+    Jp = np.pi * r**4 / 2
+    L1, L2 = cfg.pinion.shaft.lengths
+    k_t = mat.G * Jp * (1 / L1 + 1 / L2)
+    J = m.info["rigid_body"].Ip + mat.rho * Jp * (L1 + L2) / 3
+    f_hand = np.sqrt(k_t / J) / (2 * np.pi)
+    tors = [f for f, fam in zip(res.frequency_hz, res.family) if fam == "torsional"]
+    assert abs(tors[0] / f_hand - 1) < 0.01
+    assert 37.0 < f_hand < 39.0          # physics-notes: about 38 Hz
+
+
+def test_lateral_mode_matches_disk_on_clamped_beam(preset):
+    cfg, m = _piece(preset)
+    res = modal.modes(m, count=6)
+    mat = cfg.materials["steel"]
+    r = cfg.pinion.shaft.radii[0]
+    L = sum(cfg.pinion.shaft.lengths)
+    k = 192 * mat.E * (np.pi * r**4 / 4) / L**3
+    m_eff = m.info["rigid_body"].mass + 13 / 35 * mat.rho * np.pi * r**2 * L
+    f_hand = np.sqrt(k / m_eff) / (2 * np.pi)
+    lat = [f for f, fam in zip(res.frequency_hz, res.family) if fam == "lateral"]
+    assert len(lat) >= 2 and np.isclose(lat[0], lat[1], rtol=1e-6)   # a doublet
+    assert abs(lat[0] / f_hand - 1) < 0.01
+
+
+def test_mode_families_of_the_rgm_piece(preset):
+    _, m = _piece(preset)
+    res = modal.modes(m, count=10)
+    assert res.family[:5] == ["torsional", "lateral", "lateral", "rocking", "rocking"]
+    assert "axial" in res.family
+    assert all(f in modal.FAMILIES for f in res.family)
+    assert np.all(np.diff(res.frequency_hz) >= 0)
+
+
+@pytest.mark.parametrize("count", [3, 20])
+def test_count_and_fmax(preset, count):
+    _, m = _piece(preset)
+    res = modal.modes(m, count=count)
+    assert len(res.frequency_hz) == count
+    below = modal.modes(m, fmax=1100.0)
+    assert below.frequency_hz.max() <= 1100.0
+    assert np.allclose(below.frequency_hz, modal.modes(m, count=len(below.frequency_hz))
+                       .frequency_hz)

@@ -1,0 +1,83 @@
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from gear_rig import cli
+from gear_rig.core import modal
+
+ROOT = Path(__file__).resolve().parents[1]
+PRESET = str(ROOT / "config" / "modal_test.yaml")
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "gear_rig.cli", *args], capture_output=True,
+                          text=True, cwd=ROOT, timeout=300)
+
+
+def test_modes_json_contract(capsys):
+    assert cli.main(["modes", PRESET, "--model", "rgm", "--count", "6", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["model"] == "rgm" and isinstance(out["dof"], int) and out["dof"] == 168
+    modes = out["modes"]
+    assert len(modes) == 6
+    f = [m["frequency_hz"] for m in modes]
+    assert f == sorted(f) and f[0] > 0
+    for m in modes:
+        assert m["family"] in modal.FAMILIES
+        assert m["nodal_diameters"] is None or isinstance(m["nodal_diameters"], int)
+        assert isinstance(m["damping_ratio"], float)
+    # each member of a doublet is listed
+    lateral = [m["frequency_hz"] for m in modes if m["family"] == "lateral"]
+    assert len(lateral) == 2
+
+
+def test_modes_fmax_and_speed_frame(capsys):
+    assert cli.main(["modes", PRESET, "--model", "rgm", "--fmax", "200", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert max(m["frequency_hz"] for m in out["modes"]) <= 200
+    assert len(out["modes"]) == 5 and out["frame"] == "rest"
+    assert cli.main(["modes", PRESET, "--model", "rgm", "--count", "5", "--speed", "300",
+                     "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["frame"] == "stationary" and out["speed_rad_s"] == 300.0
+    assert {m["whirl"] for m in out["modes"] if m["family"] == "rocking"} == \
+        {"forward", "backward"}
+
+
+def test_table_output(capsys):
+    assert cli.main(["modes", PRESET, "--model", "rgm", "--count", "3"]) == 0
+    text = capsys.readouterr().out
+    assert "torsional" in text and "168 DOF" in text
+
+
+@pytest.mark.parametrize("args, words", [
+    (["modes", "nope.yaml", "--model", "rgm"], ["not found"]),
+    (["modes", PRESET, "--model", "rgm", "--set", "pinion.web.thickness=-1"],
+     ["pinion.web.thickness", "-1"]),
+    (["modes", PRESET, "--model", "rigid"], ["--model", "rigid"]),
+    (["modes", PRESET, "--model", "rgm", "--count", "0"], ["--count", "0"]),
+    (["modes", PRESET, "--model", "rgm", "--fmax", "x"], ["--fmax", "x"]),
+])
+def test_user_mistakes_exit_2_with_one_line(args, words):
+    out = run(*args)
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in out.stderr
+    for w in words:
+        assert w in lines[0]
+
+
+def test_not_yaml_file(tmp_path):
+    p = tmp_path / "x.yaml"
+    p.write_bytes(b"\x00\xff\xfe binary")
+    out = run("modes", str(p), "--model", "rgm")
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+
+
+def test_plot_writes_pictures(tmp_path, capsys):
+    assert cli.main(["modes", PRESET, "--model", "rgm", "--count", "4", "--plot",
+                     str(tmp_path)]) == 0
+    assert len(list(tmp_path.glob("*.png"))) >= 4

@@ -1,10 +1,157 @@
-"""The flexible gear body: web (Mindlin plate) and rim (curved Timoshenko beam) on the shaft."""
+"""The flexible gear body: web (Mindlin plate) and rim (curved Timoshenko beam) on the shaft.
+
+Joints (paper §2.3.3-2.3.4), eliminated exactly (or, on request, as the paper's penalty):
+- the web's bore ring of nodes moves rigidly with the shaft node that carries the gear
+  (``u = u_s + th_s x (p - p_s)``, ``th = th_s``);
+- the rim's neutral line is tied to the web's outer edge r = R_W at every rim node, all six DOFs
+  (``t_R(theta_R) = t_W(R_W, theta_R)``, ``rot_R = rot_W``), the web edge field evaluated by its
+  own shape functions, so the two meshes may have different node counts.
+
+Centrifugal stiffening: the membrane prestress of the body spinning at Omega = 1 rad/s (web and
+rim under their centrifugal load, bore held) gives initial-stress matrices, stored per Omega^2
+with the tilt-stiffening matrix ``Mt`` of model.py.
+"""
 from __future__ import annotations
 
-from .errors import ModelError
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .config import web_inner_radius
+from .constraints import Constraints
+from .dofs import NDOF, DofMap
+from .elements.ring import ring_mesh
+from .elements.web import web_mesh
+
+JOINT_METHODS = ("eliminate", "penalty")
 
 
-def add_flexible_body(cfg, dm, asm, gear_node):
-    """Add web and rim nodes, matrices and joints (not built yet: use --model rgm)."""
-    raise ModelError("--model elastic/dem: the flexible gear body is not available in this "
-                     "version; allowed: --model rgm")
+@dataclass(frozen=True, eq=False)
+class BodyParts:
+    """Web and rim meshes of one gear body with their joint and centrifugal prestress.
+
+    Body-local DOFs: the web's, then the rim's.  ``q[slaves] = R q[masters]`` ties the rim to
+    the web; ``Kg`` is the initial-stress stiffness per Omega^2 (body-local).
+    """
+    web: object
+    ring: object
+    slaves: np.ndarray
+    masters: np.ndarray
+    R: sp.csr_matrix
+    Kg: sp.csr_matrix
+
+    @property
+    def xyz(self) -> np.ndarray:
+        return np.vstack([self.web.coords, self.ring.xyz])
+
+    def matrix(self, name: str) -> sp.csr_matrix:
+        """Body-local block-diagonal M, K, Mc or Ms (``Mt`` is the prestress Kg)."""
+        if name == "Mt":
+            return self.Kg
+        return sp.block_diag([getattr(self.web, name), getattr(self.ring, name)], format="csr")
+
+
+def build_parts(cfg, x0: float) -> BodyParts:
+    """Mesh the web and rim of ``cfg.pinion`` with mid-planes at x = ``x0``."""
+    w, r = cfg.pinion.web, cfg.pinion.rim
+    mw, mr = cfg.materials[w.material], cfg.materials[r.material]
+    web = web_mesh(web_inner_radius(cfg), w.outer_radius, w.thickness, w.radial_elements,
+                   w.circumferential_elements, mw.E, mw.nu, mw.rho, x0=x0)
+    ring = ring_mesh(w.outer_radius, r.radial_thickness, r.axial_width, r.nodes, mr.E, mr.nu,
+                     mr.rho, x0=x0)
+    slaves, masters, R = edge_tie(web, ring)
+    Kg = centrifugal_stiffness(web, ring, slaves, masters, R)
+    return BodyParts(web, ring, slaves, masters, R, Kg)
+
+
+def rigid_projection(parts: BodyParts, centre) -> dict:
+    """6x6 matrices of the body moving rigidly with a node at ``centre``: ``R^T A R`` for
+    A = M, Mc, Ms, Mt (the RGM's gear body, so that dem -> rgm is a true limit)."""
+    from .model import rigid_link
+    Rl = rigid_link(np.asarray(centre, dtype=float), parts.xyz)
+    return {k: Rl.T @ (parts.matrix(k) @ Rl) for k in ("M", "Mc", "Ms", "Mt")}
+
+
+def add_flexible_body(cfg, dm: DofMap, asm, gear_node: int, joint: str = "eliminate"):
+    """Add the web and rim of ``cfg.pinion`` at ``gear_node``; return (info, constraint
+    builders).  ``joint``: ``eliminate`` (exact, default) or ``penalty`` (paper eq. 24-26)."""
+    from .model import rigid_link
+    gear_xyz = dm.xyz()[gear_node]
+    parts = build_parts(cfg, gear_xyz[0])
+    web, ring = parts.web, parts.ring
+    web_nodes = dm.add_nodes("pinion.web", "pinion", web.coords)
+    ring_nodes = dm.add_nodes("pinion.rim", "pinion", ring.xyz)
+    bd = dm.dofs(np.concatenate([web_nodes, ring_nodes]))   # body-local -> global
+    for name in ("M", "K", "Mc", "Ms", "Mt"):
+        asm.add(name, bd, parts.matrix(name))
+    bore = web_nodes[web.inner_nodes]
+
+    def tie_bore(cons: Constraints, mats):
+        cons.tie(dm.dofs(bore), dm.dofs([gear_node]), rigid_link(gear_xyz, dm.xyz()[bore]))
+
+    def tie_rim(cons: Constraints, mats):
+        if joint == "eliminate":
+            cons.tie(bd[parts.slaves], bd[parts.masters], parts.R)
+        else:
+            pen = Constraints(cons.n)
+            pen.tie(bd[parts.slaves], bd[parts.masters], parts.R)
+            mats["K"] = mats["K"] + pen.penalty(penalty_scale(mats["K"]))
+
+    body_nodes = np.concatenate([web_nodes, ring_nodes])
+    info = {"parts": parts,
+            "body": {"nodes": body_nodes, "dofs": bd, "M": parts.matrix("M"),
+                     "rigid": rigid_link(gear_xyz, dm.xyz()[body_nodes]),
+                     "theta": np.concatenate([web.theta, ring.theta]),
+                     "outer": np.arange(len(web_nodes), len(body_nodes))}}
+    return info, [tie_bore, tie_rim]
+
+
+def edge_tie(web, ring):
+    """The web-rim joint as ``q[slaves] = R q[masters]`` in body-local DOFs (web, then rim).
+
+    The side with fewer nodes on the joint circle is the slave: its nodes follow the other
+    side's own interpolation at their angles (the rim's C1 blend, or the web's edge shape
+    functions).  Tying the finer side to the coarser one instead forces the finer side to
+    follow the coarse field between the coarse nodes and over-stiffens the joint (measured:
+    n = 2 web mode +4.6 %, n = 3 +8.7 % with a 50-node rim on a 30-node web edge).
+    """
+    nw = web.n_dofs
+    outer = web.dofs(web.outer_nodes)
+    if ring.n_nodes >= len(web.outer_nodes):
+        P = sp.vstack([ring.point_interpolation(t) for t in web.theta[web.outer_nodes]]).tocsr()
+        cols = np.unique(P.nonzero()[1])
+        return outer, nw + cols, P[:, cols]
+    P = sp.csr_matrix(web.edge_interpolation(ring.theta))
+    cols = np.unique(P.nonzero()[1])
+    return nw + np.arange(ring.n_dofs), cols, P[:, cols]
+
+
+def penalty_scale(K) -> float:
+    """The paper's rigid-joint 'stiffness' C, scaled to the model: 1e6 x the largest diagonal of
+    K, large enough to tie (relative slip ~1e-6) and small enough to leave the low eigenvalues
+    intact in double precision (physics-notes)."""
+    return 1e6 * float(abs(K.diagonal()).max())
+
+
+def centrifugal_stiffness(web, ring, slaves, masters, R) -> sp.csr_matrix:
+    """Initial-stress stiffness per Omega^2 (body-local DOFs) of the spinning body's prestress.
+
+    Solves the static problem ``K u = f_c`` of web and rim joined, bore held, at Omega = 1;
+    the web's membrane resultants and the rim's hoop force ``N = E A u_r / R`` then give the
+    web's and the rim's initial-stress matrices.
+    """
+    nw = web.n_dofs
+    K = sp.block_diag([web.K, ring.K], format="csr")
+    f = np.concatenate([web.f_c, ring.f_c])
+    cons = Constraints(nw + ring.n_dofs)
+    cons.fix(web.dofs(web.inner_nodes))
+    cons.tie(slaves, masters, R)
+    T, _ = cons.transformation()
+    u = T @ spla.spsolve((T.T @ K @ T).tocsc(), T.T @ f)
+    Nrr, Ntt, Nrt = web.stress_resultants(u[:nw])
+    ur = ring.to_polar(u[nw:])[:, 1]
+    hoop = ring.E * ring.A * ur[ring.elements].mean(axis=1) / ring.radius
+    return sp.block_diag([web.geometric_stiffness(Nrr, Ntt, Nrt),
+                          ring.geometric_stiffness(hoop)], format="csr")

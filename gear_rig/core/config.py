@@ -144,6 +144,13 @@ class Damping:
 
 
 @dataclass(frozen=True)
+class Numerics:
+    """Numerical choices: ``joint`` = how rigid joints are imposed (``eliminate``: exact
+    master-slave elimination; ``penalty``: the paper's penalty, scaled to the model)."""
+    joint: str = _f("eliminate", choices=("eliminate", "penalty"))
+
+
+@dataclass(frozen=True)
 class Config:
     """A whole rig configuration."""
     name: str = _f()
@@ -151,6 +158,7 @@ class Config:
     pinion: Body = _f()
     operating: Operating = field(default_factory=Operating, metadata={})
     damping: Damping = field(default_factory=Damping, metadata={})
+    numerics: Numerics = field(default_factory=Numerics, metadata={})
 
     def material(self, name: str) -> Material:
         return self.materials[name]

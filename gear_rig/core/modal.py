@@ -89,9 +89,12 @@ class ModalResult:
 def _undamped(M, K, k: int, sigma: float):
     n = M.shape[0]
     if n <= max(3 * k, 200):
-        w2, V = la.eig(K.toarray(), M.toarray())
-        ok = np.isfinite(w2)
-        w2, V = w2[ok].real, V[:, ok].real
+        try:   # M positive definite: symmetric solver, M-orthogonal doublets
+            w2, V = la.eigh(K.toarray(), M.toarray())
+        except la.LinAlgError:
+            w2, V = la.eig(K.toarray(), M.toarray())
+            ok = np.isfinite(w2)
+            w2, V = w2[ok].real, V[:, ok].real
         order = np.argsort(w2)
         return w2[order][:k], V[:, order][:, :k]
     try:

@@ -8,17 +8,18 @@ with M, K the structural matrices, Mc = int rho N^T S N (S u = e_x x u) the Cori
 Ms the spin-softening and Mt the centrifugal tilt-stiffening matrix, C_d = alpha M + beta K
 (Rayleigh).  Constraints (clamped/simply supported ends, rigid joints) are eliminated exactly,
 q = T q_r.  Models: ``elastic`` (shaft-web-rim), ``dem`` (elastic with web and rim at
-E = 2.1e18 Pa), ``rgm`` (rigid gear body, :mod:`gear_rig.core.rgm`).
+E = 2.1e18 Pa), ``rgm`` (the gear body rigid: the rigid-body projection of the elastic
+body's matrices on the shaft node carrying it, :mod:`gear_rig.core.rgm`).
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 
-from . import rgm
-from .config import Config, Material, web_inner_radius, with_materials
+from .config import Config, Material, with_materials
 from .constraints import Constraints
 from .dofs import NDOF, TX, TY, TZ, UX, UY, UZ, DofMap
 from .elements.shaft import assemble_shaft
@@ -114,16 +115,7 @@ def build(cfg: Config, kind: str = "elastic") -> Model:
     """Assemble the model ``kind`` (one of :data:`MODELS`) of the configuration."""
     if kind not in MODELS:
         raise ModelError(f"--model: {kind!r} is not allowed; allowed: {', '.join(MODELS)}")
-    if kind == "dem":
-        body = cfg.pinion
-        stiff = {n: Material(DEM_MODULUS, cfg.materials[n].rho, cfg.materials[n].nu)
-                 for n in {body.web.material, body.rim.material}}
-        if body.shaft.material in stiff:  # keep the shaft's own material soft
-            raise ModelError("--model dem: the shaft shares a material with the web or rim; "
-                             "give the web and rim their own material name")
-        cfg_used = with_materials(cfg, **stiff)
-    else:
-        cfg_used = cfg
+    cfg_used = degenerate(cfg) if kind == "dem" else cfg
     body = cfg_used.pinion
     dm = DofMap()
     asm = _Assembler()
@@ -140,20 +132,17 @@ def build(cfg: Config, kind: str = "elastic") -> Model:
     joints = np.concatenate([[0], np.cumsum(np.bincount(seg))])
     gear_node = int(shaft_nodes[joints[sh.gear_after_segment]])
     cons_builders = []
+    from .body import add_flexible_body, build_parts, rigid_projection
     if kind == "rgm":
-        web, rim = body.web, body.rim
-        rb = rgm.gear_body(web.thickness, web_inner_radius(cfg_used), web.outer_radius,
-                           cfg_used.materials[web.material].rho, rim.radial_thickness,
-                           rim.axial_width, cfg_used.materials[rim.material].rho)
-        for name, m in rgm.rigid_body_matrices(rb).items():
-            asm.add(name, dm.dofs([gear_node]), m)
         gd = dm.dofs([gear_node])
-        info = {"rigid_body": rb,
-                "body": {"dofs": gd, "M": rgm.rigid_body_matrices(rb)["M"],
-                         "rigid": np.eye(NDOF), "theta": None}}
+        rb = rigid_projection(build_parts(cfg_used, x[gear_node]), dm.xyz()[gear_node])
+        for name, m in rb.items():
+            asm.add(name, gd, m)
+        info = {"body": {"dofs": gd, "M": rb["M"], "rigid": np.eye(NDOF), "theta": None,
+                         "projection": rb}}
     else:
-        from .body import add_flexible_body  # the web and rim (flexible gear body)
-        info, cons_builders = add_flexible_body(cfg_used, dm, asm, gear_node)
+        info, cons_builders = add_flexible_body(cfg_used, dm, asm, gear_node,
+                                                joint=cfg_used.numerics.joint)
     info["shaft_M"] = shaft.M
     mats = asm.build(dm.n_dofs)
     cons = Constraints(dm.n_dofs)
@@ -162,6 +151,21 @@ def build(cfg: Config, kind: str = "elastic") -> Model:
         builder(cons, mats)
     T, _ = cons.transformation()
     return Model(kind, cfg_used, dm, mats, T, shaft_nodes, gear_node, info)
+
+
+def degenerate(cfg: Config, modulus: float = DEM_MODULUS) -> Config:
+    """The configuration with web and rim made of near-rigid copies of their materials
+    (Young's modulus ``modulus``; density and Poisson's ratio kept): the paper's DEM."""
+    body = cfg.pinion
+    mats = {}
+    for part in (body.web, body.rim):
+        m = cfg.materials[part.material]
+        mats[f"{part.material}@dem"] = Material(modulus, m.rho, m.nu)
+    cfg = with_materials(cfg, **mats)
+    body = dataclasses.replace(
+        body, web=dataclasses.replace(body.web, material=f"{body.web.material}@dem"),
+        rim=dataclasses.replace(body.rim, material=f"{body.rim.material}@dem"))
+    return dataclasses.replace(cfg, pinion=body)
 
 
 def _supports(supports, shaft_nodes, dm: DofMap, cons: Constraints) -> sp.csr_matrix:

@@ -1,47 +1,58 @@
 import numpy as np
 import scipy.linalg as la
 
-from gear_rig.core import config, modal, model
+from gear_rig.core import config, modal, model, rgm
 from gear_rig.core.dofs import TY, TZ
 
 
-def _light_shaft(preset):
-    """The modal-test piece on a shaft with negligible inertia, so that the only stationary-
-    frame gyroscopic term is the disk's I_p Omega."""
-    return config.load(preset("modal_test"), [
-        "materials.light={E: 2.1e11, rho: 1.0e-3, nu: 0.3}", "pinion.shaft.material=light"])
+def _disk_on_shaft(omega):
+    """A closed-form rigid disk (rgm.rigid_body_matrices) on a clamped-clamped shaft."""
+    from gear_rig.core.elements.shaft import assemble_shaft
+    from gear_rig.core.model import MATRICES
+    body = rgm.gear_body(0.005, 0.01, 0.1875, 7800.0, 0.015, 0.015, 7800.0)
+    x = np.linspace(0.0, 0.6, 13)
+    sh = assemble_shaft(x, 0.01, 2.1e11, 0.3, 1e-3)       # light shaft: no inertia of its own
+    mats = {k: getattr(sh, k).toarray() for k in MATRICES}
+    d = slice(6 * 6, 6 * 7)
+    for k, v in rgm.rigid_body_matrices(body).items():
+        mats[k][d, d] += v
+    keep = np.r_[6:72]
+    M, Mc, K = (mats[k][np.ix_(keep, keep)] for k in ("M", "Mc", "K"))
+    Kr = K + omega**2 * (mats["Mt"] - mats["Ms"])[np.ix_(keep, keep)]
+    Gs = np.zeros_like(M)
+    ty, tz = 6 * 6 + TY - 6, 6 * 6 + TZ - 6
+    Gs[ty, tz], Gs[tz, ty] = body.Ip * omega, -body.Ip * omega
+    return M, 2 * omega * Mc, Kr, K, Gs
 
 
-def test_rotating_frame_eigenvalues_are_the_stationary_ones_shifted(preset):
-    cfg = _light_shaft(preset)
-    m = model.build(cfg, "rgm")
+def _freqs(M, C, K):
+    n = len(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-la.solve(M, K), -la.solve(M, C)]])
+    lam = la.eigvals(A)
+    return np.sort(lam.imag[lam.imag > 0])
+
+
+def test_rotating_frame_disk_is_the_stationary_disk_seen_rotating():
+    """Eigenvalues of the rotating-frame rigid disk = stationary-frame ones shifted by +-Omega."""
     omega = 400.0
-    M, C, K = m.reduced(omega)
-    n = M.shape[0]
-    lam_rot = la.eigvals(np.block([[np.zeros((n, n)), np.eye(n)],
-                                   [-la.solve(M.toarray(), K.toarray()),
-                                    -la.solve(M.toarray(), C.toarray())]]))
-    # stationary frame: M q'' + Omega G_s q' + K q = 0, G_s[ty, tz] = +Ip, [tz, ty] = -Ip
-    Ms, _, Ks = m.reduced(0.0)
-    Gs = np.zeros((m.n_full, m.n_full))
-    ty, tz = m.dofmap.dof(m.gear_node, "th_y"), m.dofmap.dof(m.gear_node, "th_z")
-    Ip = m.info["rigid_body"].Ip
-    Gs[ty, tz], Gs[tz, ty] = Ip * omega, -Ip * omega
-    T = m.T.toarray()
-    Gs = T.T @ Gs @ T
-    lam_st = la.eigvals(np.block([[np.zeros((n, n)), np.eye(n)],
-                                  [-la.solve(Ms.toarray(), Ks.toarray()),
-                                   -la.solve(Ms.toarray(), Gs)]]))
-    f_st = np.sort(np.abs(lam_st.imag[lam_st.imag > 0]))[:8]
-    cand = np.concatenate([np.abs(lam_rot.imag) + omega, np.abs(np.abs(lam_rot.imag) - omega),
-                           np.abs(lam_rot.imag)])
-    for f in f_st:
-        assert np.min(np.abs(cand - f)) < 1e-6 * f
-    # and the result object reports exactly those, in the stationary frame
-    res = modal.modes(m, count=6, speed=omega)
+    M, C, Kr, K, Gs = _disk_on_shaft(omega)
+    w_rot = _freqs(M, C, Kr)
+    w_st = _freqs(M, Gs, K)[:8]
+    cand = np.concatenate([w_rot + omega, np.abs(w_rot - omega), w_rot])
+    for w in w_st:
+        assert np.min(np.abs(cand - w)) < 1e-6 * w
+
+
+def test_stationary_frame_frequencies_reported_at_speed(preset):
+    m = model.build(config.load(preset("modal_test")), "rgm")
+    res = modal.modes(m, count=6, speed=300.0)
     assert res.frame == "stationary"
-    for f in res.frequency_hz:
-        assert np.min(np.abs(f_st / (2 * np.pi) - f)) < 1e-6 * f
+    for f, fr, fam, wh in zip(res.frequency_hz, res.frequency_rotating_hz, res.family,
+                              res.whirl):
+        if fam in ("lateral", "rocking", "shaft-bending"):
+            assert np.isclose(f, abs(fr + (1 if wh == "forward" else -1) * 300 / (2 * np.pi)))
+        else:
+            assert f == fr
 
 
 def test_gyroscopic_splitting_forward_rises_backward_falls(preset):

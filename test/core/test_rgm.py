@@ -5,6 +5,13 @@ import pytest
 from gear_rig.core import config, modal, model, rgm
 
 
+def _hand_body(cfg):
+    b = cfg.pinion
+    rho = cfg.materials["steel"].rho
+    return rgm.gear_body(b.web.thickness, config.web_inner_radius(cfg), b.web.outer_radius, rho,
+                         b.rim.radial_thickness, b.rim.axial_width, rho)
+
+
 def _piece(preset):
     cfg = config.load(preset("modal_test"))
     return cfg, model.build(cfg, "rgm")
@@ -33,7 +40,7 @@ def test_torsional_mode_matches_rigid_disk_on_two_shafts(preset):
     Jp = np.pi * r**4 / 2
     L1, L2 = cfg.pinion.shaft.lengths
     k_t = mat.G * Jp * (1 / L1 + 1 / L2)
-    J = m.info["rigid_body"].Ip + mat.rho * Jp * (L1 + L2) / 3
+    J = _hand_body(cfg).Ip + mat.rho * Jp * (L1 + L2) / 3
     f_hand = np.sqrt(k_t / J) / (2 * np.pi)
     tors = [f for f, fam in zip(res.frequency_hz, res.family) if fam == "torsional"]
     assert abs(tors[0] / f_hand - 1) < 0.01
@@ -47,7 +54,7 @@ def test_lateral_mode_matches_disk_on_clamped_beam(preset):
     r = cfg.pinion.shaft.radii[0]
     L = sum(cfg.pinion.shaft.lengths)
     k = 192 * mat.E * (np.pi * r**4 / 4) / L**3
-    m_eff = m.info["rigid_body"].mass + 13 / 35 * mat.rho * np.pi * r**2 * L
+    m_eff = _hand_body(cfg).mass + 13 / 35 * mat.rho * np.pi * r**2 * L
     f_hand = np.sqrt(k / m_eff) / (2 * np.pi)
     lat = [f for f, fam in zip(res.frequency_hz, res.family) if fam == "lateral"]
     assert len(lat) >= 2 and np.isclose(lat[0], lat[1], rtol=1e-6)   # a doublet
@@ -72,3 +79,22 @@ def test_count_and_fmax(preset, count):
     assert below.frequency_hz.max() <= 1100.0
     assert np.allclose(below.frequency_hz, modal.modes(m, count=len(below.frequency_hz))
                        .frequency_hz)
+
+
+def test_rgm_body_is_the_rigid_projection_of_the_elastic_body(preset):
+    """The RGM's 6x6 body matrices (projection of web + rim) against the closed-form disk."""
+    from gear_rig.core.dofs import TX, TY, TZ, UY, UZ
+    cfg, m = _piece(preset)
+    proj = m.info["body"]["M"]
+    hand = rgm.rigid_body_matrices(_hand_body(cfg))
+    assert np.allclose(np.diag(proj), np.diag(hand["M"]), rtol=2e-3)
+    off = proj - np.diag(np.diag(proj))
+    assert np.abs(off).max() < 1e-6 * np.abs(proj).max()
+    proj_all = m.info["body"]["projection"]
+    g = proj_all["Mc"]
+    assert np.isclose(g[UY, UZ], hand["Mc"][UY, UZ], rtol=2e-3)
+    assert np.isclose(g[TY, TZ], hand["Mc"][TY, TZ], rtol=2e-2)
+    # net centrifugal tilt stiffness (I_p - I_d) and no spin softening of torsion
+    net = proj_all["Mt"] - proj_all["Ms"]
+    assert np.isclose(net[TY, TY], (hand["Mt"] - hand["Ms"])[TY, TY], rtol=1e-2)
+    assert abs(net[TX, TX]) < 1e-2 * hand["M"][TX, TX]

@@ -129,10 +129,11 @@ def edge_tie(web, ring):
 
 
 def penalty_scale(K) -> float:
-    """The paper's rigid-joint 'stiffness' C, scaled to the model: 1e6 x the largest diagonal of
-    K, large enough to tie (relative slip ~1e-6) and small enough to leave the low eigenvalues
-    intact in double precision (physics-notes)."""
-    return 1e6 * float(abs(K.diagonal()).max())
+    """The paper's rigid-joint 'stiffness' C (eq. 24-26), scaled to the model: 1e4 x the largest
+    diagonal of K.  Measured on the modal-test piece (first 15 modes against exact
+    elimination): 1e4 -> 1e-5, 1e6 -> 6e-4, 1e8 -> 6 % (round-off spoils the low eigenvalues,
+    physics-notes), so the paper's absolute C in [1e13, 1e20] is not used."""
+    return 1e4 * float(abs(K.diagonal()).max())
 
 
 def centrifugal_stiffness(web, ring, slaves, masters, R) -> sp.csr_matrix:

@@ -159,6 +159,9 @@ class Config:
     operating: Operating = field(default_factory=Operating, metadata={})
     damping: Damping = field(default_factory=Damping, metadata={})
     numerics: Numerics = field(default_factory=Numerics, metadata={})
+    component: str = _f("rotor", choices=("rotor", "web", "rim"),
+                        doc="rotor: the whole shaft-web-rim rotor; web: the web alone, clamped "
+                            "at its bore; rim: the rim alone, free (element checks)")
 
     def material(self, name: str) -> Material:
         return self.materials[name]

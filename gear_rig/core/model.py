@@ -116,6 +116,8 @@ def build(cfg: Config, kind: str = "elastic") -> Model:
     if kind not in MODELS:
         raise ModelError(f"--model: {kind!r} is not allowed; allowed: {', '.join(MODELS)}")
     cfg_used = degenerate(cfg) if kind == "dem" else cfg
+    if cfg.component != "rotor":
+        return _component(cfg_used, kind)
     body = cfg_used.pinion
     dm = DofMap()
     asm = _Assembler()
@@ -151,6 +153,37 @@ def build(cfg: Config, kind: str = "elastic") -> Model:
         builder(cons, mats)
     T, _ = cons.transformation()
     return Model(kind, cfg_used, dm, mats, T, shaft_nodes, gear_node, info)
+
+
+def _component(cfg: Config, kind: str) -> Model:
+    """The web alone (clamped at its bore) or the rim alone (free): element checks."""
+    from .body import build_parts
+    if kind == "rgm":
+        raise ModelError(f"--model rgm: component {cfg.component!r} has no rigid model; "
+                         f"allowed: --model elastic or dem")
+    parts = build_parts(cfg, 0.0)
+    dm = DofMap()
+    asm = _Assembler()
+    if cfg.component == "web":
+        comp, xyz, theta = parts.web, parts.web.coords, parts.web.theta
+    else:
+        comp, xyz, theta = parts.ring, parts.ring.xyz, parts.ring.theta
+    nodes = dm.add_nodes(f"pinion.{cfg.component}", "pinion", xyz)
+    d = dm.dofs(nodes)
+    for name in ("M", "K", "Mc", "Ms"):
+        asm.add(name, d, getattr(comp, name))
+    mats = asm.build(dm.n_dofs)
+    cons = Constraints(dm.n_dofs)
+    if cfg.component == "web":
+        cons.fix(dm.dofs(nodes[parts.web.inner_nodes]))
+        outer = np.asarray(parts.web.outer_nodes)
+    else:
+        outer = np.arange(len(nodes))
+    T, _ = cons.transformation()
+    info = {"parts": parts, "shaft_M": sp.csr_matrix((0, 0)),
+            "body": {"nodes": nodes, "dofs": d, "M": mats["M"][d][:, d],
+                     "rigid": rigid_link(np.zeros(3), xyz), "theta": theta, "outer": outer}}
+    return Model(kind, cfg, dm, mats, T, np.zeros(0, dtype=int), -1, info)
 
 
 def degenerate(cfg: Config, modulus: float = DEM_MODULUS) -> Config:

@@ -80,7 +80,7 @@ from gear_rig.core.dofs import NDOF
 
 __all__ = ["WebMesh", "web_mesh"]
 
-# local node k: (xi_k, eta_k); nodes 1,2 on the lower ring?  No: xi is radial, eta circumferential.
+# local node k at (xi_k, eta_k), xi radial, eta circumferential:
 # k = 0: (r1, t1), 1: (r2, t1), 2: (r2, t2), 3: (r1, t2)
 _XI_K = np.array([-1.0, 1.0, 1.0, -1.0])
 _ETA_K = np.array([-1.0, -1.0, 1.0, 1.0])
@@ -234,7 +234,16 @@ class WebMesh:
     _cs4: np.ndarray = field(repr=False)       # (4 gp, 2, ne) cos, sin of theta at gp
     _edofs: np.ndarray = field(repr=False)     # (ne, 24)
 
+    def __repr__(self) -> str:
+        return (f"WebMesh(b={self.inner_radius:g}, a={self.outer_radius:g}, h={self.thickness:g}, "
+                f"{self.n_radial} x {self.n_circ} elements, {self.n_nodes} nodes, x0={self.x0:g})")
+
     # ---- bookkeeping -------------------------------------------------------------------
+    @property
+    def xyz(self) -> np.ndarray:
+        """Node coordinates (N, 3), alias of ``coords``."""
+        return self.coords
+
     @property
     def n_nodes(self) -> int:
         return len(self.r)

@@ -28,6 +28,8 @@ def test_core_and_cli_import_and_run_without_rclpy():
     assert out.stdout.strip() == "3"
 
 
-def test_core_sources_never_mention_rclpy():
+def test_core_sources_never_import_rclpy():
+    import re
+    pat = re.compile(r"^\s*(import|from)\s+(rclpy|std_msgs|sensor_msgs)\b", re.M)
     for p in (ROOT / "gear_rig" / "core").rglob("*.py"):
-        assert "rclpy" not in p.read_text(), p
+        assert not pat.search(p.read_text()), p

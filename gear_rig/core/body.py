@@ -53,11 +53,11 @@ class BodyParts:
         return sp.block_diag([getattr(self.web, name), getattr(self.ring, name)], format="csr")
 
 
-def build_parts(cfg, x0: float) -> BodyParts:
-    """Mesh the web and rim of ``cfg.pinion`` with mid-planes at x = ``x0``."""
-    w, r = cfg.pinion.web, cfg.pinion.rim
+def build_parts(cfg, body, x0: float) -> BodyParts:
+    """Mesh the web and rim of ``body`` (a config Body) with mid-planes at x = ``x0``."""
+    w, r = body.web, body.rim
     mw, mr = cfg.materials[w.material], cfg.materials[r.material]
-    web = web_mesh(web_inner_radius(cfg), w.outer_radius, w.thickness, w.radial_elements,
+    web = web_mesh(web_inner_radius(body), w.outer_radius, w.thickness, w.radial_elements,
                    w.circumferential_elements, mw.E, mw.nu, mw.rho, x0=x0)
     ring = ring_mesh(w.outer_radius, r.radial_thickness, r.axial_width, r.nodes, mr.E, mr.nu,
                      mr.rho, x0=x0)
@@ -74,18 +74,21 @@ def rigid_projection(parts: BodyParts, centre) -> dict:
     return {k: Rl.T @ (parts.matrix(k) @ Rl) for k in ("M", "Mc", "Ms", "Mt")}
 
 
-def add_flexible_body(cfg, dm: DofMap, asm, gear_node: int, joint: str = "eliminate"):
-    """Add the web and rim of ``cfg.pinion`` at ``gear_node``; return (info, constraint
-    builders).  ``joint``: ``eliminate`` (exact, default) or ``penalty`` (paper eq. 24-26)."""
+def add_flexible_body(cfg, name: str, body, dm: DofMap, asm, gear_node: int,
+                      joint: str = "eliminate"):
+    """Add the web and rim of ``body`` (called ``name``) at ``gear_node``; return (info,
+    constraint builders).  ``joint``: ``eliminate`` (exact) or ``penalty`` (paper eq. 24-26)."""
     from .model import rigid_link
     gear_xyz = dm.xyz()[gear_node]
-    parts = build_parts(cfg, gear_xyz[0])
+    parts = build_parts(cfg, body, gear_xyz[0])
     web, ring = parts.web, parts.ring
-    web_nodes = dm.add_nodes("pinion.web", "pinion", web.coords)
-    ring_nodes = dm.add_nodes("pinion.rim", "pinion", ring.xyz)
+    web_nodes = dm.add_nodes(f"{name}.web", name, web.coords)
+    ring_nodes = dm.add_nodes(f"{name}.rim", name, ring.xyz)
     bd = dm.dofs(np.concatenate([web_nodes, ring_nodes]))   # body-local -> global
-    for name in ("M", "K", "Mc", "Ms", "Mt"):
-        asm.add(name, bd, parts.matrix(name))
+    for m in ("M", "K"):
+        asm.add(m, bd, parts.matrix(m))
+    for m in ("Mc", "Ms", "Mt"):
+        asm.add(f"{m}:{name}", bd, parts.matrix(m))
     bore = web_nodes[web.inner_nodes]
 
     def tie_bore(cons: Constraints, mats):
@@ -100,7 +103,7 @@ def add_flexible_body(cfg, dm: DofMap, asm, gear_node: int, joint: str = "elimin
             mats["K"] = mats["K"] + pen.penalty(penalty_scale(mats["K"]))
 
     body_nodes = np.concatenate([web_nodes, ring_nodes])
-    info = {"parts": parts,
+    info = {"parts": parts, "ring_nodes": ring_nodes,
             "body": {"nodes": body_nodes, "dofs": bd, "M": parts.matrix("M"),
                      "rigid": rigid_link(gear_xyz, dm.xyz()[body_nodes]),
                      "theta": np.concatenate([web.theta, ring.theta]),

@@ -87,7 +87,8 @@ class Web:
     """The web: an annular plate of ``thickness`` from ``inner_radius`` (default: the shaft's
     radius at the gear) to ``outer_radius`` = R_W, mid-plane at the gear node."""
     thickness: float = _f(gt=0.0, unit="m")
-    outer_radius: float = _f(gt=0.0, unit="m")
+    outer_radius: Optional[float] = _f(None, gt=0.0, unit="m",
+                                       doc="R_W; default for a toothed body: root radius - H_R/2")
     inner_radius: Optional[float] = _f(None, gt=0.0, unit="m")
     radial_elements: int = _f(10, ge=1, le=200)
     circumferential_elements: int = _f(30, ge=6, le=720)
@@ -122,18 +123,45 @@ class Support:
 
 
 @dataclass(frozen=True)
+class Teeth:
+    """A body's teeth: count, face width (m) and profile shift coefficient."""
+    count: int = _f(ge=5, le=1000)
+    face_width: float = _f(gt=0.0, unit="m")
+    profile_shift: float = _f(0.0, ge=-1.0, le=1.5)
+
+
+@dataclass(frozen=True)
 class Body:
-    """One gear body: its shaft, web, rim and supports."""
+    """One gear body: its shaft, web, rim, supports and (in a pair) its teeth."""
     shaft: Shaft = _f()
     web: Web = _f()
     rim: Rim = _f()
     supports: tuple[Support, ...] = _f(min_items=1)
+    teeth: Optional[Teeth] = _f(None)
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    """The helical mesh of a pair (tooth geometry shared by both bodies).
+
+    ``mean_stiffness`` (N/m): given, or None for ISO 6336-1 from the geometry.  ``angle`` is the
+    pinion's rotation angle (rad) at which modal analysis freezes the turning contact point.
+    """
+    normal_module: float = _f(gt=0.0, unit="m")
+    helix_angle_deg: float = _f(ge=0.0, lt=45.0, unit="deg")
+    pressure_angle_deg: float = _f(20.0, gt=0.0, lt=45.0, unit="deg")
+    pinion_hand: str = _f("right", choices=("right", "left"))
+    addendum: float = _f(1.0, gt=0.0, le=2.0)
+    dedendum: float = _f(1.25, gt=0.0, le=2.5)
+    mean_stiffness: Optional[float] = _f(None, gt=0.0, unit="N/m")
+    angle: float = _f(0.0, unit="rad")
 
 
 @dataclass(frozen=True)
 class Operating:
-    """Operating point: shaft speed about +x (rad/s)."""
+    """Operating point: the pinion's speed about +x (rad/s) and the input power (W)."""
     speed: float = _f(0.0, ge=0.0, le=1.0e5, unit="rad/s")
+    power: float = _f(0.0, ge=0.0, le=1.0e8, unit="W")
 
 
 @dataclass(frozen=True)
@@ -156,6 +184,8 @@ class Config:
     name: str = _f()
     materials: dict = _f()          # name -> Material
     pinion: Body = _f()
+    gear: Optional[Body] = _f(None)
+    mesh: Optional[MeshSpec] = _f(None)
     operating: Operating = field(default_factory=Operating, metadata={})
     damping: Damping = field(default_factory=Damping, metadata={})
     numerics: Numerics = field(default_factory=Numerics, metadata={})
@@ -292,9 +322,28 @@ def _join(path: str, key) -> str:
     return f"{path}.{key}" if path else str(key)
 
 
+def bodies(cfg: Config) -> list[tuple[str, Body]]:
+    """The configuration's gear bodies by name: pinion, and gear in a pair."""
+    return [("pinion", cfg.pinion)] + ([("gear", cfg.gear)] if cfg.gear is not None else [])
+
+
 def _cross_check(cfg: Config) -> None:
-    """Checks that span fields (geometry that fits, materials that exist)."""
-    body, p = cfg.pinion, "pinion"
+    """Checks that span fields (geometry that fits, materials that exist, a complete pair)."""
+    if (cfg.gear is None) != (cfg.mesh is None):
+        missing = "mesh" if cfg.mesh is None else "gear"
+        raise ConfigError(f"{missing}: missing; allowed: a pair needs both 'gear' and 'mesh', "
+                          f"a single body neither")
+    for p, body in bodies(cfg):
+        if cfg.gear is not None and body.teeth is None:
+            raise ConfigError(f"{p}.teeth: missing; allowed: {{count, face_width}} for each "
+                              f"body of a pair")
+        if body.web.outer_radius is None and body.teeth is None:
+            raise ConfigError(f"{p}.web.outer_radius: missing; allowed: a radius (m), or teeth "
+                              f"from which the rim's root radius follows")
+        _check_body(cfg, p, body)
+
+
+def _check_body(cfg: Config, p: str, body: Body) -> None:
     sh = body.shaft
     if len(sh.lengths) != len(sh.radii):
         raise ConfigError(f"{p}.shaft.radii: {len(sh.radii)} values for {len(sh.lengths)} "
@@ -309,14 +358,15 @@ def _cross_check(cfg: Config) -> None:
         raise ConfigError(f"{p}.shaft.nodes: {sh.nodes} is too few; allowed: at least "
                           f"{len(sh.lengths) + 1} (one element per segment)")
     web, rim = body.web, body.rim
-    r_in = web_inner_radius(cfg)
-    if web.outer_radius <= r_in:
-        raise ConfigError(f"{p}.web.outer_radius: {web.outer_radius!r} is not allowed; allowed: "
-                          f"> the web's inner radius {r_in!r} m")
-    if rim.radial_thickness / 2.0 >= web.outer_radius - r_in:
-        raise ConfigError(f"{p}.rim.radial_thickness: {rim.radial_thickness!r} is not allowed; "
-                          f"allowed: < 2 x (web outer radius - inner radius) = "
-                          f"{2 * (web.outer_radius - r_in):.6g} m")
+    r_in = web_inner_radius(body)
+    if web.outer_radius is not None:
+        if web.outer_radius <= r_in:
+            raise ConfigError(f"{p}.web.outer_radius: {web.outer_radius!r} is not allowed; "
+                              f"allowed: > the web's inner radius {r_in!r} m")
+        if rim.radial_thickness / 2.0 >= web.outer_radius - r_in:
+            raise ConfigError(f"{p}.rim.radial_thickness: {rim.radial_thickness!r} is not "
+                              f"allowed; allowed: < 2 x (web outer radius - inner radius) = "
+                              f"{2 * (web.outer_radius - r_in):.6g} m")
     for where, name in ((f"{p}.shaft.material", sh.material), (f"{p}.web.material", web.material),
                         (f"{p}.rim.material", rim.material)):
         if name not in cfg.materials:
@@ -324,28 +374,55 @@ def _cross_check(cfg: Config) -> None:
                               f"{', '.join(cfg.materials)}")
     n_nodes = sh.nodes
     for i, s in enumerate(body.supports):
-        if isinstance(s.at, str) and s.at not in ("start", "end"):
-            raise ConfigError(f"{p}.supports.{i}.at: {s.at!r} is not allowed; allowed: start, "
-                              f"end or a shaft node index 0..{n_nodes - 1}")
-        if isinstance(s.at, int) and not 0 <= s.at < n_nodes:
+        if (isinstance(s.at, str) and s.at not in ("start", "end")) or \
+                (isinstance(s.at, int) and not 0 <= s.at < n_nodes):
             raise ConfigError(f"{p}.supports.{i}.at: {s.at!r} is not allowed; allowed: start, "
                               f"end or a shaft node index 0..{n_nodes - 1}")
 
 
-def web_inner_radius(cfg: Config) -> float:
+def web_inner_radius(body: Body) -> float:
     """The web's bore radius: given, or the shaft radius of the segment before the gear."""
-    body = cfg.pinion
     if body.web.inner_radius is not None:
         return body.web.inner_radius
     k = max(body.shaft.gear_after_segment - 1, 0)
     return body.shaft.radii[min(k, len(body.shaft.radii) - 1)]
 
 
+def gear_pair(cfg: Config):
+    """The :class:`gear_rig.core.gear.GearPair` of a pair configuration."""
+    from .gear import GearPair
+    m = cfg.mesh
+    hand = 1 if m.pinion_hand == "right" else -1
+    p, g = cfg.pinion.teeth, cfg.gear.teeth
+    try:
+        return GearPair.from_deg(m.normal_module, p.count, g.count, m.pressure_angle_deg,
+                                 m.helix_angle_deg, p.face_width, hand_p=hand,
+                                 x_p=p.profile_shift, x_g=g.profile_shift, ha_star=m.addendum,
+                                 hf_star=m.dedendum, b_g=g.face_width)
+    except ValueError as exc:
+        raise ConfigError(f"mesh: {exc}") from None
+
+
+def _resolve(cfg: Config) -> Config:
+    """Fill in derived fields: a toothed body's R_W = root radius - H_R / 2 (physics-notes)."""
+    if cfg.gear is None:
+        return cfg
+    pair = gear_pair(cfg)
+    out = {}
+    for (name, body), tooth in zip(bodies(cfg), (pair.pinion, pair.gear)):
+        if body.web.outer_radius is None:
+            rw = tooth.r_f - body.rim.radial_thickness / 2.0
+            body = dataclasses.replace(body, web=dataclasses.replace(body.web, outer_radius=rw))
+            _check_body(cfg, name, body)
+        out[name] = body
+    return dataclasses.replace(cfg, **out)
+
+
 def from_dict(data: dict) -> Config:
     """Build and validate a :class:`Config` from a plain mapping."""
     cfg = _build(Config, data, "")
     _cross_check(cfg)
-    return cfg
+    return _resolve(cfg)
 
 
 def read_yaml(path: str | Path) -> dict:
@@ -372,8 +449,7 @@ def read_yaml(path: str | Path) -> dict:
 
 def apply_overrides(data: dict, overrides: list[str] | tuple[str, ...]) -> dict:
     """Apply ``key.path=value`` overrides (value parsed as YAML) to a copy of ``data``."""
-    import copy
-    data = copy.deepcopy(data)
+    data = _unalias(data)
     for item in overrides:
         if "=" not in item:
             raise ConfigError(f"--set {item!r}: not of the form key.path=value")
@@ -408,6 +484,16 @@ def apply_overrides(data: dict, overrides: list[str] | tuple[str, ...]) -> dict:
             else:
                 raise ConfigError(f"--set {where}: {'.'.join(parts[:depth])} is a value, not a "
                                   f"mapping or list")
+    return data
+
+
+def _unalias(data):
+    """A copy with every YAML anchor/alias made independent (``gear: *pinion`` then
+    overrides apart from the pinion)."""
+    if isinstance(data, dict):
+        return {k: _unalias(v) for k, v in data.items()}
+    if isinstance(data, list):
+        return [_unalias(v) for v in data]
     return data
 
 

@@ -150,7 +150,7 @@ def modes(model: Model, count: int = 20, fmax: float | None = None,
             lam, V = _quadratic(M, C, K, k, sigma)
             f_rot = np.abs(lam.imag) / (2 * np.pi)
             zeta = -lam.real / np.maximum(np.abs(lam), 1e-300)
-        elastic = f_rot > RIGID_HZ
+        elastic = (f_rot > RIGID_HZ) & ~_is_geared_rotation(model, V)
         enough = (fmax is None and elastic.sum() >= count) or \
                  (fmax is not None and len(f_rot) and f_rot.max() > fmax)
         if enough or k >= n - 2:
@@ -176,6 +176,38 @@ def modes(model: Model, count: int = 20, fmax: float | None = None,
     return ModalResult(model.kind, speed, model.n_free, frame, np.asarray(f_stat)[order],
                        f_rot[order], zeta[order], pick(fam), pick(nd), pick(whirl),
                        shapes[:, order], model.dofmap.to_dict())
+
+
+def geared_rotation(model: Model) -> np.ndarray | None:
+    """Full-size shape of a pair's rigid geared rotation (each body turning about its own axis,
+    ``1/r_b`` in opposite senses: no mesh deflection), or None for a single body."""
+    if "mesh" not in model.info:
+        return None
+    pair = model.info["mesh"]["pair"]
+    q = np.zeros(model.n_full)
+    xyz = model.dofmap.xyz()
+    for name, rate in (("pinion", 1.0 / pair.pinion.r_b), ("gear", -1.0 / pair.gear.r_b)):
+        nodes = np.flatnonzero(np.asarray(model.dofmap.body) == name)
+        p = xyz[nodes]
+        q[NDOF * nodes + TX] = rate
+        q[NDOF * nodes + UY] = -rate * p[:, 2]          # th_x e_x x (0, y, z) = (0, -z, y)
+        q[NDOF * nodes + UZ] = rate * p[:, 1]
+    return q
+
+
+def _is_geared_rotation(model: Model, V: np.ndarray) -> np.ndarray:
+    """True for modes (reduced shapes) that are the geared rigid rotation (mass-weighted
+    correlation above 0.999): its eigenvalue is zero but round-off in a stiff model (dem) can
+    lift it to a few Hz."""
+    g = geared_rotation(model)
+    if g is None or V.shape[1] == 0:
+        return np.zeros(V.shape[1], dtype=bool)
+    M = model.mats["M"]
+    S = model.T @ V
+    Mg = M @ g
+    num = np.abs(np.conj(S).T @ Mg) ** 2
+    den = np.real(np.einsum("ij,ij->j", np.conj(S), M @ S)) * float(g @ Mg)
+    return num / den > 0.999
 
 
 def _stationary(f_rot, order_k, sense, speed):
@@ -208,21 +240,32 @@ def energy_shares(model: Model, phi: np.ndarray) -> dict:
     kind = sd % NDOF
     out = {"shaft_ux": es[kind == UX].sum(), "shaft_thx": es[kind == TX].sum(),
            "shaft_lat": es[np.isin(kind, (UY, UZ, TY, TZ))].sum()}
-    b = model.info["body"]
-    p = phi[b["dofs"]]
-    Mb, R = b["M"], b["rigid"]
-    Mr = R.T @ (Mb @ R)
-    r = np.linalg.solve(Mr, R.T @ (Mb @ p))
-    er = np.real(np.conj(r) * (Mr @ r))
-    out.update(body_ux=er[UX], body_thx=er[TX], body_lat=er[UY] + er[UZ],
-               body_tilt=er[TY] + er[TZ])
-    d = p - R @ r
-    ed = np.real(np.conj(d) * (Mb @ d))
-    kd = np.arange(len(d)) % NDOF
-    out["deform_oop"] = ed[np.isin(kd, (UX, TY, TZ))].sum()
-    out["deform_inplane"] = ed[np.isin(kd, (UY, UZ, TX))].sum()
+    bodies = model.info.get("bodies") or {"pinion": model.info["body"]}
+    acc = dict.fromkeys(("body_ux", "body_thx", "body_lat", "body_tilt", "deform_oop",
+                         "deform_inplane"), 0.0)
+    best, deform_n = -1.0, 0
+    for b in bodies.values():
+        p = phi[b["dofs"]]
+        Mb, R = b["M"], b["rigid"]
+        Mr = R.T @ (Mb @ R)
+        r = np.linalg.solve(Mr, R.T @ (Mb @ p))
+        er = np.real(np.conj(r) * (Mr @ r))
+        acc["body_ux"] += er[UX]
+        acc["body_thx"] += er[TX]
+        acc["body_lat"] += er[UY] + er[UZ]
+        acc["body_tilt"] += er[TY] + er[TZ]
+        d = p - R @ r
+        ed = np.real(np.conj(d) * (Mb @ d))
+        kd = np.arange(len(d)) % NDOF
+        oop = ed[np.isin(kd, (UX, TY, TZ))].sum()
+        inp = ed[np.isin(kd, (UY, UZ, TX))].sum()
+        acc["deform_oop"] += oop
+        acc["deform_inplane"] += inp
+        if oop + inp > best:
+            best, deform_n = oop + inp, _nodal_diameters(b, d, oop >= inp)
+    out.update(acc)
     out = {k: float(v) / e_tot for k, v in out.items()}
-    out["deform_n"] = _nodal_diameters(b, d, out["deform_oop"] >= out["deform_inplane"])
+    out["deform_n"] = deform_n
     return out
 
 

@@ -20,6 +20,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .config import Config, Material, with_materials
+from .config import bodies as config_bodies
 from .constraints import Constraints
 from .dofs import NDOF, TX, TY, TZ, UX, UY, UZ, DofMap
 from .elements.shaft import assemble_shaft
@@ -28,17 +29,21 @@ from .errors import ModelError
 MODELS = ("elastic", "dem", "rgm")
 DEM_MODULUS = 2.1e18  # Pa, the paper's "degenerated elastic model" (§3.1.2)
 BEARING_DOFS = {"k_ux": UX, "k_uy": UY, "k_uz": UZ, "k_thy": TY, "k_thz": TZ}
-MATRICES = ("M", "K", "Mc", "Ms", "Mt")
 
 
 @dataclass
 class Model:
-    """Assembled full-size matrices of one model, its DOF map and the constraint map T."""
+    """Assembled full-size matrices of one model, its DOF map and the constraint map T.
+
+    ``mats``: ``M``, ``K`` (structure), ``Kmesh`` (mean mesh stiffness at the configured angle,
+    pairs only), and per body ``Mc:<body>``, ``Ms:<body>``, ``Mt:<body>`` (scaled by that body's
+    own speed).  ``shaft_nodes`` are all shafts' nodes; ``gear_node`` the pinion's gear node.
+    """
 
     kind: str
     config: Config
     dofmap: DofMap
-    mats: dict                      # name -> full-size sparse csr (MATRICES)
+    mats: dict
     T: sp.csr_matrix
     shaft_nodes: np.ndarray
     gear_node: int
@@ -52,14 +57,37 @@ class Model:
     def n_free(self) -> int:
         return self.T.shape[1]
 
+    @property
+    def body_names(self) -> list[str]:
+        return [k.split(":", 1)[1] for k in self.mats if k.startswith("Mc:")]
+
+    def total(self, name: str) -> sp.csr_matrix:
+        """A rotating-frame matrix (``Mc``, ``Ms``, ``Mt``) summed over the bodies."""
+        return sum((self.mats[f"{name}:{b}"] for b in self.body_names),
+                   sp.csr_matrix((self.n_full, self.n_full)))
+
+    def speeds(self, speed: float) -> dict:
+        """Each body's speed about +x for a pinion speed (the gear turns the other way)."""
+        out = {"pinion": float(speed)}
+        if self.config.gear is not None:
+            out["gear"] = -float(speed) * self.config.pinion.teeth.count / \
+                self.config.gear.teeth.count
+        return out
+
     def reduced(self, speed: float = 0.0):
-        """Reduced (M, C, K) at ``speed`` (rad/s): C = 2 Omega Mc + C_d (skew + symmetric)."""
+        """Reduced (M, C, K) at pinion ``speed`` (rad/s): C = sum 2 Omega_b Mc_b + C_d,
+        K = K + Kmesh + sum Omega_b^2 (Mt_b - Ms_b); C_d = alpha M + beta K (structure)."""
         T = self.T
-        red = {k: (T.T @ v @ T).tocsc() for k, v in self.mats.items()}
+        red = lambda A: (T.T @ A @ T).tocsc()  # noqa: E731
+        M, K = red(self.mats["M"]), red(self.mats["K"])
         d = self.config.damping
-        C = 2.0 * speed * red["Mc"] + d.alpha * red["M"] + d.beta * red["K"]
-        K = red["K"] + speed**2 * (red["Mt"] - red["Ms"])
-        return red["M"], C.tocsc(), K.tocsc()
+        C = d.alpha * M + d.beta * K
+        Kt = K + red(self.mats["Kmesh"]) if "Kmesh" in self.mats else K
+        for b, w in self.speeds(speed).items():
+            if w:
+                C = C + 2.0 * w * red(self.mats[f"Mc:{b}"])
+                Kt = Kt + w**2 * red(self.mats[f"Mt:{b}"] - self.mats[f"Ms:{b}"])
+        return M, C.tocsc(), Kt.tocsc()
 
 
 def shaft_node_positions(lengths, nodes: int) -> tuple[np.ndarray, np.ndarray]:
@@ -85,74 +113,87 @@ def shaft_node_positions(lengths, nodes: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 class _Assembler:
-    """Accumulates node-block matrices into full-size COO triplets."""
+    """Accumulates node-block matrices into full-size COO triplets, by matrix name."""
 
     def __init__(self):
-        self.parts = {k: [] for k in MATRICES}
+        self.parts = {}
 
     def add(self, name: str, dofs: np.ndarray, mat) -> None:
-        if sp.issparse(mat):
-            c = mat.tocoo()
-            self.parts[name].append((dofs[c.row], dofs[c.col], c.data))
-        else:
-            mat = np.asarray(mat)
-            r, cc = np.nonzero(mat)
-            self.parts[name].append((dofs[r], dofs[cc], mat[r, cc]))
+        c = sp.coo_matrix(mat)
+        self.parts.setdefault(name, []).append((dofs[c.row], dofs[c.col], c.data))
 
     def build(self, n: int) -> dict:
         out = {}
         for k, parts in self.parts.items():
-            if parts:
-                r, c, v = (np.concatenate(x) for x in zip(*parts))
-            else:
-                r = c = np.zeros(0, dtype=int)
-                v = np.zeros(0)
+            r, c, v = (np.concatenate(x) for x in zip(*parts))
             out[k] = sp.csr_matrix((v, (r, c)), shape=(n, n))
         return out
 
 
 def build(cfg: Config, kind: str = "elastic") -> Model:
-    """Assemble the model ``kind`` (one of :data:`MODELS`) of the configuration."""
+    """Assemble the model ``kind`` (one of :data:`MODELS`) of the configuration: one gear body
+    on its shaft, or a pair coupled by the mesh."""
     if kind not in MODELS:
         raise ModelError(f"--model: {kind!r} is not allowed; allowed: {', '.join(MODELS)}")
     cfg_used = degenerate(cfg) if kind == "dem" else cfg
     if cfg.component != "rotor":
         return _component(cfg_used, kind)
-    body = cfg_used.pinion
+    from .body import add_flexible_body, build_parts, rigid_projection
     dm = DofMap()
     asm = _Assembler()
-    sh = body.shaft
-    x, seg = shaft_node_positions(sh.lengths, sh.nodes)
-    shaft_nodes = dm.add_nodes("pinion.shaft", "pinion",
-                               np.column_stack([x, np.zeros_like(x), np.zeros_like(x)]))
-    mat = cfg_used.materials[sh.material]
-    radii = np.asarray(sh.radii)[seg]
-    shaft = assemble_shaft(x, radii, mat.E, mat.nu, mat.rho)
-    sdofs = dm.dofs(shaft_nodes)
-    for name in MATRICES:
-        asm.add(name, sdofs, getattr(shaft, name))
-    joints = np.concatenate([[0], np.cumsum(np.bincount(seg))])
-    gear_node = int(shaft_nodes[joints[sh.gear_after_segment]])
-    cons_builders = []
-    from .body import add_flexible_body, build_parts, rigid_projection
-    if kind == "rgm":
-        gd = dm.dofs([gear_node])
-        rb = rigid_projection(build_parts(cfg_used, x[gear_node]), dm.xyz()[gear_node])
-        for name, m in rb.items():
-            asm.add(name, gd, m)
-        info = {"body": {"dofs": gd, "M": rb["M"], "rigid": np.eye(NDOF), "theta": None,
-                         "projection": rb}}
-    else:
-        info, cons_builders = add_flexible_body(cfg_used, dm, asm, gear_node,
-                                                joint=cfg_used.numerics.joint)
-    info["shaft_M"] = shaft.M
+    cons = Constraints(0)
+    builders, bodies_info, gear_nodes, shaft_nodes, shaft_M = [], {}, {}, [], []
+    spring_parts = []
+    for name, body in config_bodies(cfg_used):
+        sh = body.shaft
+        x, seg = shaft_node_positions(sh.lengths, sh.nodes)
+        sn = dm.add_nodes(f"{name}.shaft", name, np.column_stack([x, 0 * x, 0 * x]))
+        mat = cfg_used.materials[sh.material]
+        shaft = assemble_shaft(x, np.asarray(sh.radii)[seg], mat.E, mat.nu, mat.rho)
+        sd = dm.dofs(sn)
+        asm.add("M", sd, shaft.M)
+        asm.add("K", sd, shaft.K)
+        for m in ("Mc", "Ms", "Mt"):
+            asm.add(f"{m}:{name}", sd, getattr(shaft, m))
+        joints = np.concatenate([[0], np.cumsum(np.bincount(seg))])
+        gn = int(sn[joints[sh.gear_after_segment]])
+        gear_nodes[name] = gn
+        shaft_nodes.append(sn)
+        shaft_M.append(shaft.M)
+        spring_parts.append((body.supports, sn))
+        if kind == "rgm":
+            gd = dm.dofs([gn])
+            rb = rigid_projection(build_parts(cfg_used, body, x[joints[sh.gear_after_segment]]),
+                                  dm.xyz()[gn])
+            asm.add("M", gd, rb["M"])
+            for m in ("Mc", "Ms", "Mt"):
+                asm.add(f"{m}:{name}", gd, rb[m])
+            bodies_info[name] = {"dofs": gd, "M": rb["M"], "rigid": np.eye(NDOF),
+                                 "theta": None, "projection": rb}
+        else:
+            info_b, bb = add_flexible_body(cfg_used, name, body, dm, asm, gn,
+                                           joint=cfg_used.numerics.joint)
+            bodies_info[name] = {**info_b["body"], "parts": info_b["parts"],
+                                 "ring_nodes": info_b["ring_nodes"]}
+            builders += bb
     mats = asm.build(dm.n_dofs)
     cons = Constraints(dm.n_dofs)
-    mats["K"] = mats["K"] + _supports(body.supports, shaft_nodes, dm, cons)
-    for builder in cons_builders:
+    for supports, sn in spring_parts:
+        mats["K"] = mats["K"] + _supports(supports, sn, dm, cons)
+    for builder in builders:
         builder(cons, mats)
+    info = {"bodies": bodies_info, "gear_nodes": gear_nodes,
+            "shaft_M": sp.block_diag(shaft_M, format="csr"),
+            "body": bodies_info["pinion"]}
+    if cfg_used.gear is not None:
+        from .mesh import mesh_coupling
+        h, meta = mesh_coupling(cfg_used, dm, bodies_info, gear_nodes, kind)
+        mats["Kmesh"] = sp.csr_matrix(meta["k_mean"] * np.outer(h, h)) if dm.n_dofs < 3000 \
+            else (meta["k_mean"] * sp.csr_matrix(h).T @ sp.csr_matrix(h)).tocsr()
+        info["mesh"] = {"h": h, **meta}
     T, _ = cons.transformation()
-    return Model(kind, cfg_used, dm, mats, T, shaft_nodes, gear_node, info)
+    return Model(kind, cfg_used, dm, mats, T, np.concatenate(shaft_nodes), gear_nodes["pinion"],
+                 info)
 
 
 def _component(cfg: Config, kind: str) -> Model:
@@ -161,7 +202,7 @@ def _component(cfg: Config, kind: str) -> Model:
     if kind == "rgm":
         raise ModelError(f"--model rgm: component {cfg.component!r} has no rigid model; "
                          f"allowed: --model elastic or dem")
-    parts = build_parts(cfg, 0.0)
+    parts = build_parts(cfg, cfg.pinion, 0.0)
     dm = DofMap()
     asm = _Assembler()
     if cfg.component == "web":
@@ -170,8 +211,10 @@ def _component(cfg: Config, kind: str) -> Model:
         comp, xyz, theta = parts.ring, parts.ring.xyz, parts.ring.theta
     nodes = dm.add_nodes(f"pinion.{cfg.component}", "pinion", xyz)
     d = dm.dofs(nodes)
-    for name in ("M", "K", "Mc", "Ms"):
+    for name in ("M", "K"):
         asm.add(name, d, getattr(comp, name))
+    for name in ("Mc", "Ms"):
+        asm.add(f"{name}:pinion", d, getattr(comp, name))
     mats = asm.build(dm.n_dofs)
     cons = Constraints(dm.n_dofs)
     if cfg.component == "web":
@@ -180,6 +223,7 @@ def _component(cfg: Config, kind: str) -> Model:
     else:
         outer = np.arange(len(nodes))
     T, _ = cons.transformation()
+    mats["Mt:pinion"] = sp.csr_matrix(mats["M"].shape)
     info = {"parts": parts, "shaft_M": sp.csr_matrix((0, 0)),
             "body": {"nodes": nodes, "dofs": d, "M": mats["M"][d][:, d],
                      "rigid": rigid_link(np.zeros(3), xyz), "theta": theta, "outer": outer}}
@@ -189,16 +233,15 @@ def _component(cfg: Config, kind: str) -> Model:
 def degenerate(cfg: Config, modulus: float = DEM_MODULUS) -> Config:
     """The configuration with web and rim made of near-rigid copies of their materials
     (Young's modulus ``modulus``; density and Poisson's ratio kept): the paper's DEM."""
-    body = cfg.pinion
-    mats = {}
-    for part in (body.web, body.rim):
-        m = cfg.materials[part.material]
-        mats[f"{part.material}@dem"] = Material(modulus, m.rho, m.nu)
-    cfg = with_materials(cfg, **mats)
-    body = dataclasses.replace(
-        body, web=dataclasses.replace(body.web, material=f"{body.web.material}@dem"),
-        rim=dataclasses.replace(body.rim, material=f"{body.rim.material}@dem"))
-    return dataclasses.replace(cfg, pinion=body)
+    mats, out = {}, {}
+    for name, body in config_bodies(cfg):
+        for part in (body.web, body.rim):
+            m = cfg.materials[part.material]
+            mats[f"{part.material}@dem"] = Material(modulus, m.rho, m.nu)
+        out[name] = dataclasses.replace(
+            body, web=dataclasses.replace(body.web, material=f"{body.web.material}@dem"),
+            rim=dataclasses.replace(body.rim, material=f"{body.rim.material}@dem"))
+    return dataclasses.replace(with_materials(cfg, **mats), **out)
 
 
 def _supports(supports, shaft_nodes, dm: DofMap, cons: Constraints) -> sp.csr_matrix:

@@ -22,7 +22,7 @@ def test_free_body_has_exactly_six_rigid_body_modes(preset):
     cfg = config.load(preset("modal_test"), ["pinion.web.radial_elements=3",
                                              "pinion.web.circumferential_elements=12",
                                              "pinion.rim.nodes=16"])
-    parts = build_parts(cfg, 0.0)
+    parts = build_parts(cfg, cfg.pinion, 0.0)
     cons = Constraints(parts.web.n_dofs + parts.ring.n_dofs)
     cons.tie(parts.slaves, parts.masters, parts.R)
     T, _ = cons.transformation()
@@ -37,7 +37,7 @@ def test_joint_reproduces_rigid_motion_exactly(preset):
     """Rim nodes and web edge agree for any rigid motion of the web (both tie directions)."""
     for rim_nodes in (50, 20):
         cfg = config.load(preset("modal_test"), [f"pinion.rim.nodes={rim_nodes}"])
-        parts = build_parts(cfg, 0.3)
+        parts = build_parts(cfg, cfg.pinion, 0.3)
         nw = parts.web.n_dofs
         xyz = parts.xyz
         c = np.array([0.3, 0.0, 0.0])
@@ -52,9 +52,10 @@ def test_joint_reproduces_rigid_motion_exactly(preset):
 def test_assembled_elastic_matrices_symmetric_and_definite(preset):
     m = model.build(config.load(preset("modal_test")), "elastic")
     for name in ("M", "K", "Ms", "Mt"):
-        A = m.mats[name]
+        A = m.mats[name] if name in ("M", "K") else m.total(name)
         assert abs(A - A.T).max() <= 1e-10 * abs(A).max()
-    assert abs(m.mats["Mc"] + m.mats["Mc"].T).max() <= 1e-12 * abs(m.mats["Mc"]).max()
+    Mc = m.total("Mc")
+    assert abs(Mc + Mc.T).max() <= 1e-12 * abs(Mc).max()
     M, _, K = m.reduced()
     # smallest eigenvalues of M and of K in the reduced space are positive
     lo_m = spla.eigsh(M, k=1, sigma=-1e-3, which="LM", return_eigenvectors=False)[0]

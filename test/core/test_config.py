@@ -15,7 +15,7 @@ def test_modal_test_preset_loads_with_the_papers_numbers(preset):
     assert b.web.thickness == 0.005 and b.web.outer_radius == 0.1875
     assert [s.type for s in b.supports] == ["clamped", "clamped"]
     assert cfg.materials["steel"] == config.Material(2.1e11, 7800.0, 0.3)
-    assert config.web_inner_radius(cfg) == 0.01
+    assert config.web_inner_radius(cfg.pinion) == 0.01
 
 
 def test_config_is_frozen(preset):

@@ -8,11 +8,10 @@ from gear_rig.core.dofs import TY, TZ
 def _disk_on_shaft(omega):
     """A closed-form rigid disk (rgm.rigid_body_matrices) on a clamped-clamped shaft."""
     from gear_rig.core.elements.shaft import assemble_shaft
-    from gear_rig.core.model import MATRICES
     body = rgm.gear_body(0.005, 0.01, 0.1875, 7800.0, 0.015, 0.015, 7800.0)
     x = np.linspace(0.0, 0.6, 13)
     sh = assemble_shaft(x, 0.01, 2.1e11, 0.3, 1e-3)       # light shaft: no inertia of its own
-    mats = {k: getattr(sh, k).toarray() for k in MATRICES}
+    mats = {k: getattr(sh, k).toarray() for k in ("M", "K", "Mc", "Ms", "Mt")}
     d = slice(6 * 6, 6 * 7)
     for k, v in rgm.rigid_body_matrices(body).items():
         mats[k][d, d] += v

@@ -28,9 +28,9 @@ def test_rgm_gear_node_is_at_the_joint(preset):
 def test_assembled_matrices_symmetric_definite_and_skew(preset):
     m = model.build(config.load(preset("modal_test")), "rgm")
     for name in ("M", "K", "Ms", "Mt"):
-        A = m.mats[name]
+        A = m.mats[name] if name in ("M", "K") else m.total(name)
         assert abs(A - A.T).max() <= 1e-12 * abs(A).max()
-    Mc = m.mats["Mc"]
+    Mc = m.total("Mc")
     assert abs(Mc + Mc.T).max() <= 1e-12 * abs(Mc).max()
     M, _, K = m.reduced()
     assert la.eigvalsh(M.toarray()).min() > 0

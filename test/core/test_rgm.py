@@ -8,7 +8,7 @@ from gear_rig.core import config, modal, model, rgm
 def _hand_body(cfg):
     b = cfg.pinion
     rho = cfg.materials["steel"].rho
-    return rgm.gear_body(b.web.thickness, config.web_inner_radius(cfg), b.web.outer_radius, rho,
+    return rgm.gear_body(b.web.thickness, config.web_inner_radius(cfg.pinion), b.web.outer_radius, rho,
                          b.rim.radial_thickness, b.rim.axial_width, rho)
 
 

@@ -67,6 +67,15 @@ def parser() -> argparse.ArgumentParser:
     m.add_argument("--plot", metavar="DIR", help="draw mode shapes into DIR (PNG)")
     m.add_argument("--save", metavar="FILE", help="save the result (NPZ, with shapes)")
     m.set_defaults(func=_cmd_modes)
+    k = sub.add_parser("mesh-stiffness", help="time-varying mesh stiffness of a pair (Fig. 21)")
+    _config_args(k, model=False)
+    k.add_argument("--helix", type=_nonneg_float, nargs="+", metavar="DEG",
+                   help="helix angles (deg) to compare (default: the configuration's)")
+    k.add_argument("--periods", type=_positive_int, default=2, help="mesh periods (default 2)")
+    k.add_argument("--points", type=_positive_int, default=400, help="samples per period")
+    k.add_argument("--json", action="store_true", help="print one JSON object")
+    k.add_argument("--plot", metavar="FILE", help="draw k_m over the periods (PNG)")
+    k.set_defaults(func=_cmd_mesh_stiffness)
     return p
 
 
@@ -93,6 +102,41 @@ def _cmd_modes(args) -> int:
         n = res.nodal_diameters[i]
         print(f"{i + 1:>3} {f:>11.3f} {res.damping_ratio[i]:>8.4f}  {res.family[i]:<15} "
               f"{'-' if n is None else n:>3}  {res.whirl[i] or ''}")
+    return 0
+
+
+def _cmd_mesh_stiffness(args) -> int:
+    import numpy as np
+    from .core import config
+    from .core.errors import ConfigError
+    from .core.mesh_stiffness import mesh_stiffness, peak_to_peak_fraction
+    base = config.load(args.config, args.overrides)
+    if base.mesh is None:
+        raise ConfigError(f"{args.config}: no 'mesh' section; allowed: a pair configuration "
+                          f"(e.g. config/instance1.yaml)")
+    angles = args.helix or [base.mesh.helix_angle_deg]
+    phase = np.arange(args.periods * args.points) / args.points
+    rows = []
+    for b in angles:
+        cfg = config.load(args.config, [*args.overrides, f"mesh.helix_angle_deg={b}"])
+        pair = config.gear_pair(cfg)
+        k = mesh_stiffness(phase, pair, k_mean=cfg.mesh.mean_stiffness)
+        rows.append({"helix_angle_deg": b, "eps_alpha": pair.eps_alpha,
+                     "eps_beta": pair.eps_beta, "mean_stiffness_n_per_m": float(k.mean()),
+                     "peak_to_peak_fraction": peak_to_peak_fraction(pair.eps_alpha,
+                                                                    pair.eps_beta),
+                     "k_n_per_m": k.tolist()})
+    if args.plot:
+        from .plotting import mesh_stiffness_plot
+        mesh_stiffness_plot(phase, rows, args.plot)
+    if args.json:
+        print(json.dumps({"phase_cycles": phase.tolist(), "helix": rows}))
+        return 0
+    print(f"{base.name}: mesh stiffness over {args.periods} mesh periods")
+    print(f"{'beta (deg)':>10} {'eps_a':>7} {'eps_b':>7} {'mean (N/m)':>12} {'p-p (%)':>8}")
+    for r in rows:
+        print(f"{r['helix_angle_deg']:>10.1f} {r['eps_alpha']:>7.3f} {r['eps_beta']:>7.3f} "
+              f"{r['mean_stiffness_n_per_m']:>12.4g} {100 * r['peak_to_peak_fraction']:>8.1f}")
     return 0
 
 

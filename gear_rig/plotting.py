@@ -84,3 +84,21 @@ def mode_shapes(model, result, outdir: str | Path) -> list[Path]:
         plt.close(fig)
         files.append(path)
     return files
+
+
+def mesh_stiffness_plot(phase, rows, path) -> Path:
+    """k_m(t) over mesh periods for several helix angles (the paper's Fig. 21)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for r in rows:
+        ax.plot(phase, np.asarray(r["k_n_per_m"]) / 1e8,
+                label=f"beta = {r['helix_angle_deg']:g} deg "
+                      f"(p-p {100 * r['peak_to_peak_fraction']:.0f} %)")
+    ax.set_xlabel("time (mesh periods)")
+    ax.set_ylabel("k_m (1e8 N/m)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return Path(path)

@@ -81,3 +81,18 @@ def test_plot_writes_pictures(tmp_path, capsys):
     assert cli.main(["modes", PRESET, "--model", "rgm", "--count", "4", "--plot",
                      str(tmp_path)]) == 0
     assert len(list(tmp_path.glob("*.png"))) >= 4
+
+
+def test_mesh_stiffness_command(capsys, tmp_path):
+    pair = str(ROOT / "config" / "instance1.yaml")
+    assert cli.main(["mesh-stiffness", pair, "--helix", "12", "18", "24", "30", "--json",
+                     "--plot", str(tmp_path / "k.png")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    p2p = [100 * r["peak_to_peak_fraction"] for r in out["helix"]]
+    for got, want in zip(p2p, [22, 1, 15, 18]):   # physics-notes' worked numbers (rounded)
+        assert abs(got - want) <= 0.6
+    assert len(out["phase_cycles"]) == 800 and (tmp_path / "k.png").stat().st_size > 0
+    for r in out["helix"]:
+        k = r["k_n_per_m"]
+        assert abs(sum(k) / len(k) / r["mean_stiffness_n_per_m"] - 1) < 1e-9
+    assert cli.main(["mesh-stiffness", PRESET]) == 2     # a single body has no mesh

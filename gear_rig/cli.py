@@ -53,6 +53,18 @@ def _nonneg_float(text: str) -> float:
     return v
 
 
+def _span(text: str):
+    parts = text.split(":")
+    try:
+        start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
+    except (ValueError, IndexError):
+        raise argparse.ArgumentTypeError(f"{text!r} is not START:STOP:COUNT") from None
+    if len(parts) != 3 or count < 1 or start < 0 or stop < start:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: 0 <= START <= "
+                                         f"STOP, COUNT >= 1")
+    return start, stop, count
+
+
 def parser() -> argparse.ArgumentParser:
     p = _Parser(prog="gear-rig", description="Virtual test rig for thin-web helical gear pairs.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -67,6 +79,14 @@ def parser() -> argparse.ArgumentParser:
     m.add_argument("--plot", metavar="DIR", help="draw mode shapes into DIR (PNG)")
     m.add_argument("--save", metavar="FILE", help="save the result (NPZ, with shapes)")
     m.set_defaults(func=_cmd_modes)
+    c = sub.add_parser("campbell", help="natural frequencies over shaft speed (stationary frame)")
+    _config_args(c)
+    c.add_argument("--speeds", required=True, type=_span, metavar="START:STOP:COUNT",
+                   help="pinion speeds (rad/s), COUNT values from START to STOP")
+    c.add_argument("--count", type=_positive_int, default=12, help="modes per speed")
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    c.add_argument("--plot", metavar="FILE", help="draw the Campbell diagram (PNG)")
+    c.set_defaults(func=_cmd_campbell)
     k = sub.add_parser("mesh-stiffness", help="time-varying mesh stiffness of a pair (Fig. 21)")
     _config_args(k, model=False)
     k.add_argument("--helix", type=_nonneg_float, nargs="+", metavar="DEG",
@@ -102,6 +122,37 @@ def _cmd_modes(args) -> int:
         n = res.nodal_diameters[i]
         print(f"{i + 1:>3} {f:>11.3f} {res.damping_ratio[i]:>8.4f}  {res.family[i]:<15} "
               f"{'-' if n is None else n:>3}  {res.whirl[i] or ''}")
+    return 0
+
+
+def _cmd_campbell(args) -> int:
+    import numpy as np
+    from .core import config, model, modal
+    mdl = model.build(config.load(args.config, args.overrides), args.model)
+    start, stop, count = args.speeds
+    rows = []
+    for w in np.linspace(start, stop, count):
+        res = modal.modes(mdl, count=args.count, speed=float(w))
+        d = res.to_dict()
+        # a growing mode has zeta < 0; round-off leaves |zeta| ~ 1e-12 on undamped models
+        d["min_damping_ratio"] = float(res.damping_ratio.min()) if len(d["modes"]) else 0.0
+        rows.append(d)
+    if args.plot:
+        from .plotting import campbell_plot
+        campbell_plot(rows, args.plot)
+    unstable = [r["speed_rad_s"] for r in rows if r["min_damping_ratio"] < -1e-8]
+    if args.json:
+        print(json.dumps({"model": mdl.kind, "frame": "stationary", "speeds": rows,
+                          "unstable_speeds_rad_s": unstable}))
+        return 0
+    print(f"{mdl.config.name}: model {mdl.kind}, frequencies (Hz) seen from the stationary "
+          f"frame; F forward, B backward whirl")
+    for r in rows:
+        cells = " ".join(f"{m['frequency_hz']:.1f}{(m['whirl'] or ' ')[0].upper()}"
+                         for m in r["modes"])
+        print(f"{r['speed_rad_s']:>9.1f} rad/s  {cells}")
+    print("unstable (a damping ratio below -1e-8) at: " +
+          (", ".join(f"{w:g}" for w in unstable) if unstable else "none"))
     return 0
 
 

@@ -102,3 +102,27 @@ def mesh_stiffness_plot(phase, rows, path) -> Path:
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return Path(path)
+
+
+def campbell_plot(rows, path) -> Path:
+    """Campbell diagram: stationary-frame frequencies against speed, by whirl direction."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 5))
+    style = {"forward": ("tab:red", "^"), "backward": ("tab:blue", "v"), None: ("0.3", "o")}
+    for r in rows:
+        for m in r["modes"]:
+            col, mk = style[m["whirl"]]
+            ax.plot(r["speed_rad_s"], m["frequency_hz"], mk, color=col, ms=3)
+    for label, (col, mk) in (("forward", style["forward"]), ("backward", style["backward"]),
+                             ("no whirl", style[None])):
+        ax.plot([], [], mk, color=col, label=label)
+    w = np.array([r["speed_rad_s"] for r in rows])
+    ax.plot(w, w / (2 * np.pi), "k--", lw=0.8, label="1 x speed")
+    ax.set_xlabel("pinion speed (rad/s)")
+    ax.set_ylabel("frequency, stationary frame (Hz)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return Path(path)

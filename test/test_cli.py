@@ -96,3 +96,16 @@ def test_mesh_stiffness_command(capsys, tmp_path):
         k = r["k_n_per_m"]
         assert abs(sum(k) / len(k) / r["mean_stiffness_n_per_m"] - 1) < 1e-9
     assert cli.main(["mesh-stiffness", PRESET]) == 2     # a single body has no mesh
+
+
+def test_campbell_command(capsys, tmp_path):
+    assert cli.main(["campbell", PRESET, "--model", "rgm", "--speeds", "0:400:3", "--count",
+                     "6", "--json", "--plot", str(tmp_path / "c.png")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["frame"] == "stationary" and len(out["speeds"]) == 3
+    assert out["unstable_speeds_rad_s"] == []
+    rock = [{m["whirl"]: m["frequency_hz"] for m in r["modes"] if m["family"] == "rocking"}
+            for r in out["speeds"]]
+    assert rock[2]["forward"] > rock[1]["forward"] > rock[0][None] > rock[1]["backward"]
+    assert (tmp_path / "c.png").stat().st_size > 0
+    assert run("campbell", PRESET, "--speeds", "5:1:3").returncode == 2

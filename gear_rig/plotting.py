@@ -86,6 +86,18 @@ def mode_shapes(model, result, outdir: str | Path) -> list[Path]:
     return files
 
 
+def _finish(plt, fig, ax, xlabel, ylabel, path) -> Path:
+    """Label, legend and grid a one-axes figure, save it as PNG and close it."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return Path(path)
+
+
 def mesh_stiffness_plot(phase, rows, path) -> Path:
     """k_m(t) over mesh periods for several helix angles (the paper's Fig. 21)."""
     plt = _plt()
@@ -94,14 +106,7 @@ def mesh_stiffness_plot(phase, rows, path) -> Path:
         ax.plot(phase, np.asarray(r["k_n_per_m"]) / 1e8,
                 label=f"beta = {r['helix_angle_deg']:g} deg "
                       f"(p-p {100 * r['peak_to_peak_fraction']:.0f} %)")
-    ax.set_xlabel("time (mesh periods)")
-    ax.set_ylabel("k_m (1e8 N/m)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return Path(path)
+    return _finish(plt, fig, ax, "time (mesh periods)", "k_m (1e8 N/m)", path)
 
 
 def campbell_plot(rows, path) -> Path:
@@ -118,11 +123,5 @@ def campbell_plot(rows, path) -> Path:
         ax.plot([], [], mk, color=col, label=label)
     w = np.array([r["speed_rad_s"] for r in rows])
     ax.plot(w, w / (2 * np.pi), "k--", lw=0.8, label="1 x speed")
-    ax.set_xlabel("pinion speed (rad/s)")
-    ax.set_ylabel("frequency, stationary frame (Hz)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return Path(path)
+    return _finish(plt, fig, ax, "pinion speed (rad/s)", "frequency, stationary frame (Hz)",
+                   path)

@@ -161,7 +161,8 @@ def _cmd_mesh_stiffness(args) -> int:
     from .core import config
     from .core.errors import ConfigError
     from .core.mesh_stiffness import mesh_stiffness, peak_to_peak_fraction
-    base = config.load(args.config, args.overrides)
+    data = config.apply_overrides(config.read_yaml(args.config), args.overrides)
+    base = config.from_dict(data)
     if base.mesh is None:
         raise ConfigError(f"{args.config}: no 'mesh' section; allowed: a pair configuration "
                           f"(e.g. config/instance1.yaml)")
@@ -169,7 +170,7 @@ def _cmd_mesh_stiffness(args) -> int:
     phase = np.arange(args.periods * args.points) / args.points
     rows = []
     for b in angles:
-        cfg = config.load(args.config, [*args.overrides, f"mesh.helix_angle_deg={b}"])
+        cfg = config.from_dict(config.apply_overrides(data, [f"mesh.helix_angle_deg={b}"]))
         pair = config.gear_pair(cfg)
         k = mesh_stiffness(phase, pair, k_mean=cfg.mesh.mean_stiffness)
         rows.append({"helix_angle_deg": b, "eps_alpha": pair.eps_alpha,

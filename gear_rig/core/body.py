@@ -20,7 +20,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .config import web_inner_radius
-from .constraints import Constraints
+from .constraints import Constraints, rigid_link
 from .dofs import NDOF, DofMap
 from .elements.ring import ring_mesh
 from .elements.web import web_mesh
@@ -69,7 +69,6 @@ def build_parts(cfg, body, x0: float) -> BodyParts:
 def rigid_projection(parts: BodyParts, centre) -> dict:
     """6x6 matrices of the body moving rigidly with a node at ``centre``: ``R^T A R`` for
     A = M, Mc, Ms, Mt (the RGM's gear body, so that dem -> rgm is a true limit)."""
-    from .model import rigid_link
     Rl = rigid_link(np.asarray(centre, dtype=float), parts.xyz)
     return {k: Rl.T @ (parts.matrix(k) @ Rl) for k in ("M", "Mc", "Ms", "Mt")}
 
@@ -78,7 +77,6 @@ def add_flexible_body(cfg, name: str, body, dm: DofMap, asm, gear_node: int,
                       joint: str = "eliminate"):
     """Add the web and rim of ``body`` (called ``name``) at ``gear_node``; return (info,
     constraint builders).  ``joint``: ``eliminate`` (exact) or ``penalty`` (paper eq. 24-26)."""
-    from .model import rigid_link
     gear_xyz = dm.xyz()[gear_node]
     parts = build_parts(cfg, body, gear_xyz[0])
     web, ring = parts.web, parts.ring

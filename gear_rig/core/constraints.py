@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from .dofs import NDOF, TX, TY, TZ, UX, UY, UZ
 from .errors import ModelError
 
 
@@ -76,3 +77,16 @@ class Constraints:
             T = T.tocsr()
         T.eliminate_zeros()
         return T, free
+
+
+def rigid_link(master_xyz, slave_xyz) -> np.ndarray:
+    """(6 n_s x 6) map from a master node's DOFs to slaves rigidly attached to it:
+    ``u_s = u_m + th_m x (p_s - p_m)``, ``th_s = th_m``."""
+    d = np.atleast_2d(slave_xyz) - np.asarray(master_xyz)[None, :]
+    R = np.zeros((len(d), NDOF, NDOF))
+    R[:, range(NDOF), range(NDOF)] = 1.0
+    # th x d = (ty dz - tz dy, tz dx - tx dz, tx dy - ty dx)
+    R[:, UX, TY], R[:, UX, TZ] = d[:, 2], -d[:, 1]
+    R[:, UY, TZ], R[:, UY, TX] = d[:, 0], -d[:, 2]
+    R[:, UZ, TX], R[:, UZ, TY] = d[:, 1], -d[:, 0]
+    return R.reshape(-1, NDOF)

@@ -247,8 +247,22 @@ def _readonly(a, dtype=None):
     return a
 
 
+class _ReadOnlyResult:
+    """Base of the frozen result dataclasses: array fields made read-only, fields as a dict."""
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, np.ndarray):
+                object.__setattr__(self, f.name, _readonly(v))
+
+    def to_dict(self) -> dict:
+        """Fields by name (arrays as numpy arrays, scalars as Python numbers)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
 @dataclass(frozen=True, eq=False)
-class FrfResult:
+class FrfResult(_ReadOnlyResult):
     """Averaged FRF estimate of one reference (hammer point) to ``n_channels`` responses.
 
     ``freq`` (n_freq,) Hz; ``h1``, ``h2``, ``coherence``, ``s_xx``, ``s_fx``: (n_channels,
@@ -271,15 +285,6 @@ class FrfResult:
     s_xx: np.ndarray
     s_fx: np.ndarray
 
-    def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, np.ndarray):
-                object.__setattr__(self, f.name, _readonly(v))
-
-    def to_dict(self) -> dict:
-        """Fields by name (arrays as numpy arrays, scalars as Python numbers)."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
 
     def save(self, path) -> Path:
         """Write an ``.npz`` (suffix added if missing); returns the path written."""
@@ -380,7 +385,7 @@ class FrfEstimator:
 # Identification
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
-class ModalFit:
+class ModalFit(_ReadOnlyResult):
     """Identified modes, ascending frequency.
 
     ``nat_freq`` (Hz, undamped ``|lambda| / 2 pi``), ``damping`` (``-Re lambda / |lambda|``) and
@@ -403,15 +408,7 @@ class ModalFit:
     mode_shapes: np.ndarray
     reference: np.ndarray
 
-    def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, np.ndarray):
-                object.__setattr__(self, f.name, _readonly(v))
 
-    def to_dict(self) -> dict:
-        """Fields by name (arrays as numpy arrays)."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 def mac(phi_a, phi_b) -> np.ndarray:

@@ -14,6 +14,7 @@ body's matrices on the shaft node carrying it, :mod:`gear_rig.core.rgm`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -21,7 +22,8 @@ import scipy.sparse as sp
 
 from .config import Config, Material, with_materials
 from .config import bodies as config_bodies
-from .constraints import Constraints
+from .body import add_flexible_body, build_parts, rigid_projection
+from .constraints import Constraints, rigid_link
 from .dofs import NDOF, TX, TY, TZ, UX, UY, UZ, DofMap
 from .elements.shaft import assemble_shaft
 from .errors import ModelError
@@ -77,17 +79,21 @@ class Model:
     def reduced(self, speed: float = 0.0):
         """Reduced (M, C, K) at pinion ``speed`` (rad/s): C = sum 2 Omega_b Mc_b + C_d,
         K = K + Kmesh + sum Omega_b^2 (Mt_b - Ms_b); C_d = alpha M + beta K (structure)."""
-        T = self.T
-        red = lambda A: (T.T @ A @ T).tocsc()  # noqa: E731
-        M, K = red(self.mats["M"]), red(self.mats["K"])
+        red = self._reduced_parts
+        M, K = red["M"], red["K"]
         d = self.config.damping
         C = d.alpha * M + d.beta * K
-        Kt = K + red(self.mats["Kmesh"]) if "Kmesh" in self.mats else K
+        Kt = K + red["Kmesh"] if "Kmesh" in red else K
         for b, w in self.speeds(speed).items():
             if w:
-                C = C + 2.0 * w * red(self.mats[f"Mc:{b}"])
-                Kt = Kt + w**2 * red(self.mats[f"Mt:{b}"] - self.mats[f"Ms:{b}"])
+                C = C + 2.0 * w * red[f"Mc:{b}"]
+                Kt = Kt + w**2 * (red[f"Mt:{b}"] - red[f"Ms:{b}"])
         return M, C.tocsc(), Kt.tocsc()
+
+    @functools.cached_property
+    def _reduced_parts(self) -> dict:
+        """Every matrix of ``mats`` in the reduced space, ``T^T A T`` (computed once)."""
+        return {k: (self.T.T @ A @ self.T).tocsc() for k, A in self.mats.items()}
 
 
 def shaft_node_positions(lengths, nodes: int) -> tuple[np.ndarray, np.ndarray]:
@@ -138,10 +144,8 @@ def build(cfg: Config, kind: str = "elastic") -> Model:
     cfg_used = degenerate(cfg) if kind == "dem" else cfg
     if cfg.component != "rotor":
         return _component(cfg_used, kind)
-    from .body import add_flexible_body, build_parts, rigid_projection
     dm = DofMap()
     asm = _Assembler()
-    cons = Constraints(0)
     builders, bodies_info, gear_nodes, shaft_nodes, shaft_M = [], {}, {}, [], []
     spring_parts = []
     for name, body in config_bodies(cfg_used):
@@ -188,8 +192,8 @@ def build(cfg: Config, kind: str = "elastic") -> Model:
     if cfg_used.gear is not None:
         from .mesh import mesh_coupling
         h, meta = mesh_coupling(cfg_used, dm, bodies_info, gear_nodes, kind)
-        mats["Kmesh"] = sp.csr_matrix(meta["k_mean"] * np.outer(h, h)) if dm.n_dofs < 3000 \
-            else (meta["k_mean"] * sp.csr_matrix(h).T @ sp.csr_matrix(h)).tocsr()
+        hs = sp.csr_matrix(h)
+        mats["Kmesh"] = (meta["k_mean"] * (hs.T @ hs)).tocsr()
         info["mesh"] = {"h": h, **meta}
     T, _ = cons.transformation()
     return Model(kind, cfg_used, dm, mats, T, np.concatenate(shaft_nodes), gear_nodes["pinion"],
@@ -198,7 +202,6 @@ def build(cfg: Config, kind: str = "elastic") -> Model:
 
 def _component(cfg: Config, kind: str) -> Model:
     """The web alone (clamped at its bore) or the rim alone (free): element checks."""
-    from .body import build_parts
     if kind == "rgm":
         raise ModelError(f"--model rgm: component {cfg.component!r} has no rigid model; "
                          f"allowed: --model elastic or dem")
@@ -261,16 +264,3 @@ def _supports(supports, shaft_nodes, dm: DofMap, cons: Constraints) -> sp.csr_ma
                     rows.append(NDOF * int(node) + d)
                     vals.append(k)
     return sp.csr_matrix((vals, (rows, rows)), shape=(n, n))
-
-
-def rigid_link(master_xyz, slave_xyz) -> np.ndarray:
-    """(6 n_s x 6) map from a master node's DOFs to slaves rigidly attached to it:
-    ``u_s = u_m + th_m x (p_s - p_m)``, ``th_s = th_m``."""
-    d = np.atleast_2d(slave_xyz) - np.asarray(master_xyz)[None, :]
-    R = np.zeros((len(d), NDOF, NDOF))
-    R[:, range(NDOF), range(NDOF)] = 1.0
-    # th x d = (ty dz - tz dy, tz dx - tx dz, tx dy - ty dx)
-    R[:, UX, TY], R[:, UX, TZ] = d[:, 2], -d[:, 1]
-    R[:, UY, TZ], R[:, UY, TX] = d[:, 0], -d[:, 2]
-    R[:, UZ, TX], R[:, UZ, TY] = d[:, 1], -d[:, 0]
-    return R.reshape(-1, NDOF)

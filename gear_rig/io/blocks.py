@@ -127,11 +127,7 @@ class Block:
         return np.column_stack(cols) if cols else np.empty((self.n, 0))
 
     def __getitem__(self, name: str) -> np.ndarray:
-        if name == SAMPLE_INDEX:
-            return self.sample_index
-        if name == TIME:
-            return self.time
-        return self.channels[name]
+        return _column(self, name)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Block):
@@ -350,6 +346,15 @@ def from_msg(msg: Any) -> Block:
 
 
 # -- stitching ---------------------------------------------------------------------------------
+def _column(table, name: str) -> np.ndarray:
+    """A column of a Block or Stitched by name: the index, the time or a channel."""
+    if name == SAMPLE_INDEX:
+        return table.sample_index
+    if name == TIME:
+        return table.time
+    return table.channels[name]
+
+
 @dataclass(frozen=True, eq=False)
 class Stitched:
     """Blocks joined into contiguous arrays, with the stream's defects.
@@ -393,11 +398,7 @@ class Stitched:
         return list(self.channels)
 
     def __getitem__(self, name: str) -> np.ndarray:
-        if name == SAMPLE_INDEX:
-            return self.sample_index
-        if name == TIME:
-            return self.time
-        return self.channels[name]
+        return _column(self, name)
 
     def __len__(self) -> int:
         return int(self.sample_index.shape[0])

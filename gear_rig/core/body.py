@@ -21,7 +21,7 @@ import scipy.sparse.linalg as spla
 
 from .config import web_inner_radius
 from .constraints import Constraints, rigid_link
-from .dofs import NDOF, DofMap
+from .dofs import DofMap
 from .elements.ring import ring_mesh
 from .elements.web import web_mesh
 

@@ -32,7 +32,7 @@ Sign conventions (stated once, used by every function here)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np

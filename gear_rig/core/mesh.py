@@ -17,7 +17,6 @@ from __future__ import annotations
 import numpy as np
 
 from .config import gear_pair
-from .dofs import NDOF
 from .gear import contact_point_in_body, line_of_action_in_body, point_mesh_vector, \
     contact_polar_angle
 from .mesh_stiffness import mean_mesh_stiffness

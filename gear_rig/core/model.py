@@ -1,8 +1,10 @@
-"""Assembly of a gear body on its shaft into sparse matrices (frame and DOFs: dofs.py).
+"""Assembly of a gear body on its shaft, or of a meshing pair, into sparse matrices (frame and
+DOFs: dofs.py).
 
-The equations in the body's rotating frame (speed Omega about +x) are
+Each body is described in its own frame rotating at its own speed Omega_b about +x (the gear
+turns back, Omega_g = -Omega_p z_p / z_g); the equations are
 
-    M q'' + (2 Omega Mc + C_d) q' + (K + Omega^2 (Mt - Ms)) q = f
+    M q'' + (sum_b 2 Omega_b Mc_b + C_d) q' + (K + K_mesh + sum_b Omega_b^2 (Mt_b - Ms_b)) q = f
 
 with M, K the structural matrices, Mc = int rho N^T S N (S u = e_x x u) the Coriolis matrix,
 Ms the spin-softening and Mt the centrifugal tilt-stiffening matrix, C_d = alpha M + beta K
@@ -24,7 +26,7 @@ from .config import Config, Material, with_materials
 from .config import bodies as config_bodies
 from .body import add_flexible_body, build_parts, rigid_projection
 from .constraints import Constraints, rigid_link
-from .dofs import NDOF, TX, TY, TZ, UX, UY, UZ, DofMap
+from .dofs import NDOF, TY, TZ, UX, UY, UZ, DofMap
 from .elements.shaft import assemble_shaft
 from .errors import ModelError
 

@@ -134,13 +134,14 @@ def _cmd_campbell(args) -> int:
     for w in np.linspace(start, stop, count):
         res = modal.modes(mdl, count=args.count, speed=float(w))
         d = res.to_dict()
-        # a growing mode has zeta < 0; round-off leaves |zeta| ~ 1e-12 on undamped models
+        # a growing mode has zeta < 0 (rotating damping above a critical speed)
         d["min_damping_ratio"] = float(res.damping_ratio.min()) if len(d["modes"]) else 0.0
         rows.append(d)
     if args.plot:
         from .plotting import campbell_plot
         campbell_plot(rows, args.plot)
-    unstable = [r["speed_rad_s"] for r in rows if r["min_damping_ratio"] < -1e-8]
+    unstable = [r["speed_rad_s"] for r in rows
+                if r["min_damping_ratio"] < -modal.UNSTABLE_ZETA]
     if args.json:
         print(json.dumps({"model": mdl.kind, "frame": "stationary", "speeds": rows,
                           "unstable_speeds_rad_s": unstable}))
@@ -151,7 +152,7 @@ def _cmd_campbell(args) -> int:
         cells = " ".join(f"{m['frequency_hz']:.1f}{(m['whirl'] or ' ')[0].upper()}"
                          for m in r["modes"])
         print(f"{r['speed_rad_s']:>9.1f} rad/s  {cells}")
-    print("unstable (a damping ratio below -1e-8) at: " +
+    print(f"unstable (a damping ratio below -{modal.UNSTABLE_ZETA:g}) at: " +
           (", ".join(f"{w:g}" for w in unstable) if unstable else "none"))
     return 0
 

@@ -109,3 +109,12 @@ def test_campbell_command(capsys, tmp_path):
     assert rock[2]["forward"] > rock[1]["forward"] > rock[0][None] > rock[1]["backward"]
     assert (tmp_path / "c.png").stat().st_size > 0
     assert run("campbell", PRESET, "--speeds", "5:1:3").returncode == 2
+
+
+def test_campbell_flags_rotating_damping_instability_above_the_critical_speed(capsys):
+    """Rayleigh damping lives in the rotating frame: it destabilises forward whirl above the
+    first lateral critical speed (73 Hz = 458 rad/s) of the undamped-bearing rotor."""
+    assert cli.main(["campbell", PRESET, "--model", "rgm", "--speeds", "0:1000:6", "--count",
+                     "6", "--set", "damping.beta=1e-4", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["unstable_speeds_rad_s"] == [600.0, 800.0, 1000.0]

@@ -21,7 +21,7 @@ import scipy.sparse.linalg as spla
 
 from .config import web_inner_radius
 from .constraints import Constraints, rigid_link
-from .dofs import DofMap
+from .dofs import NDOF, TX, TY, TZ, DofMap
 from .elements.ring import ring_mesh
 from .elements.web import web_mesh
 
@@ -33,7 +33,9 @@ class BodyParts:
     """Web and rim meshes of one gear body with their joint and centrifugal prestress.
 
     Body-local DOFs: the web's, then the rim's.  ``q[slaves] = R q[masters]`` ties the rim to
-    the web; ``Kg`` is the initial-stress stiffness per Omega^2 (body-local).
+    the web; ``Kg`` is the initial-stress stiffness per Omega^2 (body-local); ``Kbore`` (3x3,
+    per Omega^2) the load stiffness of the prestressed web's pull on the shaft, acting on the
+    rotations of the node that carries the body (see :func:`centrifugal_stiffness`).
     """
     web: object
     ring: object
@@ -41,6 +43,7 @@ class BodyParts:
     masters: np.ndarray
     R: sp.csr_matrix
     Kg: sp.csr_matrix
+    Kbore: np.ndarray
 
     @property
     def xyz(self) -> np.ndarray:
@@ -62,15 +65,17 @@ def build_parts(cfg, body, x0: float) -> BodyParts:
     ring = ring_mesh(w.outer_radius, r.radial_thickness, r.axial_width, r.nodes, mr.E, mr.nu,
                      mr.rho, x0=x0)
     slaves, masters, R = edge_tie(web, ring)
-    Kg = centrifugal_stiffness(web, ring, slaves, masters, R)
-    return BodyParts(web, ring, slaves, masters, R, Kg)
+    Kg, Kbore = centrifugal_stiffness(web, ring, slaves, masters, R)
+    return BodyParts(web, ring, slaves, masters, R, Kg, Kbore)
 
 
 def rigid_projection(parts: BodyParts, centre) -> dict:
     """6x6 matrices of the body moving rigidly with a node at ``centre``: ``R^T A R`` for
     A = M, Mc, Ms, Mt (the RGM's gear body, so that dem -> rgm is a true limit)."""
     Rl = rigid_link(np.asarray(centre, dtype=float), parts.xyz)
-    return {k: Rl.T @ (parts.matrix(k) @ Rl) for k in ("M", "Mc", "Ms", "Mt")}
+    out = {k: Rl.T @ (parts.matrix(k) @ Rl) for k in ("M", "Mc", "Ms", "Mt")}
+    out["Mt"][3:, 3:] += parts.Kbore
+    return out
 
 
 def add_flexible_body(cfg, name: str, body, dm: DofMap, asm, gear_node: int,
@@ -87,6 +92,7 @@ def add_flexible_body(cfg, name: str, body, dm: DofMap, asm, gear_node: int,
         asm.add(m, bd, parts.matrix(m))
     for m in ("Mc", "Ms", "Mt"):
         asm.add(f"{m}:{name}", bd, parts.matrix(m))
+    asm.add(f"Mt:{name}", dm.dofs([gear_node], (TX, TY, TZ)), parts.Kbore)
     bore = web_nodes[web.inner_nodes]
 
     def tie_bore(cons: Constraints, mats):
@@ -137,12 +143,19 @@ def penalty_scale(K) -> float:
     return 1e4 * float(abs(K.diagonal()).max())
 
 
-def centrifugal_stiffness(web, ring, slaves, masters, R) -> sp.csr_matrix:
-    """Initial-stress stiffness per Omega^2 (body-local DOFs) of the spinning body's prestress.
+def centrifugal_stiffness(web, ring, slaves, masters, R):
+    """Initial-stress stiffness per Omega^2 of the spinning body's prestress: (body-local
+    matrix, 3x3 bore load stiffness).
 
     Solves the static problem ``K u = f_c`` of web and rim joined, bore held, at Omega = 1;
     the web's membrane resultants and the rim's hoop force ``N = E A u_r / R`` then give the
-    web's and the rim's initial-stress matrices.
+    web's and the rim's initial-stress matrices.  The bore reactions F_i (on the web, at offsets
+    d_i from the shaft axis) pull the shaft node through the rigid bore link; their second-order
+    work under a rotation th of the link, ``F . (th x (th x d)) / 2``, is the load stiffness
+    ``K_bore = -sum_i [(F_i . d_i) I - (d_i F_i^T + F_i d_i^T) / 2]``.  Without it the web's
+    prestress alone leaves a spurious ``-0.6 % Omega^2 I_p`` on the rigid rotation about x
+    (measured on the modal-test piece; with it, 1e-4): the virial balance of a spinning body
+    needs the boundary term.
     """
     nw = web.n_dofs
     K = sp.block_diag([web.K, ring.K], format="csr")
@@ -155,5 +168,10 @@ def centrifugal_stiffness(web, ring, slaves, masters, R) -> sp.csr_matrix:
     Nrr, Ntt, Nrt = web.stress_resultants(u[:nw])
     ur = ring.to_polar(u[nw:])[:, 1]
     hoop = ring.E * ring.A * ur[ring.elements].mean(axis=1) / ring.radius
-    return sp.block_diag([web.geometric_stiffness(Nrr, Ntt, Nrt),
-                          ring.geometric_stiffness(hoop)], format="csr")
+    Kg = sp.block_diag([web.geometric_stiffness(Nrr, Ntt, Nrt),
+                        ring.geometric_stiffness(hoop)], format="csr")
+    reaction = (web.K @ u[:nw] - web.f_c).reshape(-1, NDOF)[web.inner_nodes, :3]
+    d = web.coords[web.inner_nodes] - np.array([web.x0, 0.0, 0.0])
+    Kbore = -(np.sum(np.einsum("ij,ij->i", reaction, d)) * np.eye(3)
+              - 0.5 * (d.T @ reaction + reaction.T @ d))
+    return Kg, Kbore

@@ -30,6 +30,8 @@ from .model import Model
 FAMILIES = ("torsional", "axial", "lateral", "rocking", "umbrella", "nodal-diameter",
             "in-plane", "shaft-bending", "coupled")
 RIGID_HZ = 1e-2          # modes below this are rigid-body (zero-frequency) modes: left out
+OVERDAMPED = 0.99        # roots this damped (Rayleigh beta K on high modes) are not modes
+UNSTABLE_ZETA = 1e-6     # below -this a mode grows; eigen round-off on undamped models ~3e-8
 DOMINANT = 0.5           # an energy share above this names the family
 
 
@@ -136,32 +138,34 @@ def modes(model: Model, count: int = 20, fmax: float | None = None,
     speed = model.config.operating.speed if speed is None else float(speed)
     M, C, K = model.reduced(speed)
     n = M.shape[0]
-    d = model.config.damping
     sigma = -1.0  # rad^2/s^2: below every eigenvalue, so K - sigma M is regular
     k = min(count + 8, n - 2)
     while True:
-        if speed == 0.0:
-            w2, V = _undamped(M, K, k, sigma)
-            w = np.sqrt(np.clip(w2, 0.0, None))
-            f_rot = w / (2 * np.pi)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                zeta = np.where(w > 0, d.alpha / (2 * w) + d.beta * w / 2, 0.0)
-        else:
-            lam, V = _quadratic(M, C, K, k, sigma)
-            f_rot = np.abs(lam.imag) / (2 * np.pi)
-            zeta = -lam.real / np.maximum(np.abs(lam), 1e-300)
-        elastic = (f_rot > RIGID_HZ) & ~_is_geared_rotation(model, V)
-        enough = (fmax is None and elastic.sum() >= count) or \
-                 (fmax is not None and len(f_rot) and f_rot.max() > fmax)
-        if enough or k >= n - 2:
-            break
+        res, complete = _solve(model, M, C, K, k, sigma, speed, count, fmax)
+        if complete or k >= n - 2:
+            return res
         k = min(2 * k, n - 2)
-    f_rot, zeta, V = f_rot[elastic], zeta[elastic], V[:, elastic]
-    if fmax is not None:
-        sel = f_rot <= fmax
+
+
+def _solve(model, M, C, K, k, sigma, speed, count, fmax):
+    """The lowest ``k`` roots as a ModalResult (count / fmax applied in the reporting frame),
+    and whether they surely hold every mode asked for: seen from the stationary frame a mode
+    moves down by up to k_max Omega / 2 pi, so the solved band must reach that far beyond."""
+    d = model.config.damping
+    if speed == 0.0:
+        w2, V = _undamped(M, K, k, sigma)
+        w = np.sqrt(np.clip(w2, 0.0, None))
+        f_rot = w / (2 * np.pi)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            zeta = np.where(w > 0, d.alpha / (2 * w) + d.beta * w / 2, 0.0)
     else:
-        sel = np.arange(len(f_rot)) < count
-    f_rot, zeta, V = f_rot[sel], zeta[sel], V[:, sel]
+        lam, V = _quadratic(M, C, K, k, sigma)
+        f_rot = np.abs(lam.imag) / (2 * np.pi)
+        zeta = -lam.real / np.maximum(np.abs(lam), 1e-300)
+    f_top = f_rot.max() if len(f_rot) else 0.0
+    # vibration modes only: rigid-body, geared-rotation and overdamped roots are left out
+    keep = (f_rot > RIGID_HZ) & (zeta < OVERDAMPED) & ~_is_geared_rotation(model, V)
+    f_rot, zeta, V = f_rot[keep], zeta[keep], V[:, keep]
     shapes = model.T @ V
     fam, nd, order_k, whirl_sense = zip(*(classify(model, shapes[:, i])
                                           for i in range(shapes.shape[1]))) \
@@ -172,10 +176,19 @@ def modes(model: Model, count: int = 20, fmax: float | None = None,
         f_stat, whirl = _stationary(f_rot, order_k, whirl_sense, speed)
         frame = "stationary"
     order = np.argsort(f_stat, kind="stable")
+    if fmax is not None:
+        order = order[np.asarray(f_stat)[order] <= fmax]
+        target = fmax
+    else:
+        order = order[:count]
+        target = np.asarray(f_stat)[order[-1]] if len(order) == count else np.inf
+    shift = max(order_k, default=0) * speed / (2 * np.pi)
+    complete = f_top >= target + shift and (fmax is not None or len(order) == count)
     pick = lambda seq: [seq[i] for i in order]  # noqa: E731
-    return ModalResult(model.kind, speed, model.n_free, frame, np.asarray(f_stat)[order],
-                       f_rot[order], zeta[order], pick(fam), pick(nd), pick(whirl),
-                       shapes[:, order], model.dofmap.to_dict())
+    res = ModalResult(model.kind, speed, model.n_free, frame, np.asarray(f_stat)[order],
+                      f_rot[order], zeta[order], pick(fam), pick(nd), pick(whirl),
+                      shapes[:, order], model.dofmap.to_dict())
+    return res, complete
 
 
 def geared_rotation(model: Model) -> np.ndarray | None:
@@ -243,7 +256,7 @@ def energy_shares(model: Model, phi: np.ndarray) -> dict:
     bodies = model.info.get("bodies") or {"pinion": model.info["body"]}
     acc = dict.fromkeys(("body_ux", "body_thx", "body_lat", "body_tilt", "deform_oop",
                          "deform_inplane"), 0.0)
-    best, deform_n = -1.0, 0
+    best, deform_n, deform_sense = -1.0, 0, 0
     for b in bodies.values():
         p = phi[b["dofs"]]
         Mb, R = b["M"], b["rigid"]
@@ -262,18 +275,22 @@ def energy_shares(model: Model, phi: np.ndarray) -> dict:
         acc["deform_oop"] += oop
         acc["deform_inplane"] += inp
         if oop + inp > best:
-            best, deform_n = oop + inp, _nodal_diameters(b, d, oop >= inp)
+            best = oop + inp
+            deform_n, deform_sense = _nodal_diameters(b, d, oop >= inp)
     out.update(acc)
     out = {k: float(v) / e_tot for k, v in out.items()}
-    out["deform_n"] = deform_n
+    out["deform_n"], out["deform_sense"] = deform_n, deform_sense
     return out
 
 
-def _nodal_diameters(body: dict, d: np.ndarray, out_of_plane: bool) -> int:
-    """Dominant circumferential harmonic of the deformation on the body's outer nodes."""
+def _nodal_diameters(body: dict, d: np.ndarray, out_of_plane: bool) -> tuple[int, int]:
+    """Dominant circumferential harmonic n of the deformation on the body's outer nodes, and the
+    sense of its travelling wave in the body frame (+1 forward, along +theta; -1 backward; 0 for
+    a standing wave).  For the shape w(theta) of ``Re(w e^{i w t})``: the forward part of
+    harmonic n is ``|sum w e^{+i n theta}|``, the backward ``|sum w e^{-i n theta}|``."""
     theta = body.get("theta")
     if theta is None or len(theta) < 3:
-        return 0
+        return 0, 0
     rows = body["outer"]                       # positions within the body's node list
     u = d.reshape(-1, NDOF)[rows]
     if out_of_plane:
@@ -283,8 +300,12 @@ def _nodal_diameters(body: dict, d: np.ndarray, out_of_plane: bool) -> int:
         w = u[:, UY] * np.cos(th) + u[:, UZ] * np.sin(th)
     th = theta[rows]
     n_max = len(rows) // 2
-    amp = [np.abs(np.sum(w * np.exp(-1j * n * th))) for n in range(n_max + 1)]
-    return int(np.argmax(amp))
+    fwd = np.array([np.abs(np.sum(w * np.exp(1j * n * th))) for n in range(n_max + 1)])
+    bwd = np.array([np.abs(np.sum(w * np.exp(-1j * n * th))) for n in range(n_max + 1)])
+    n = int(np.argmax(fwd**2 + bwd**2))
+    if n == 0 or abs(fwd[n] - bwd[n]) < 1e-3 * (fwd[n] + bwd[n]):
+        return n, 0
+    return n, 1 if fwd[n] > bwd[n] else -1
 
 
 def classify(model: Model, phi: np.ndarray):
@@ -316,10 +337,10 @@ def classify(model: Model, phi: np.ndarray):
         if lat_body + tilt_body < 0.3 * lat:
             return "shaft-bending", None, 1, sense
         return ("lateral" if lat_body >= tilt_body else "rocking"), 1, 1, sense
-    n = int(shares["deform_n"])
+    n, wave = int(shares["deform_n"]), int(shares["deform_sense"])
     if best == oop:
-        return ("umbrella" if n == 0 else "nodal-diameter"), n, n, sense
-    return "in-plane", n, n, sense
+        return ("umbrella" if n == 0 else "nodal-diameter"), n, n, wave
+    return "in-plane", n, n, wave
 
 
 def _whirl_sense(model: Model, phi: np.ndarray) -> int:

@@ -120,3 +120,24 @@ def test_mesh_convergence_of_the_web_modes(preset):
     # step size: the radial and circumferential errors have opposite signs)
     assert np.all(np.abs(f[1] / f[0] - 1) < 5e-3)
     assert np.all(np.abs(f[2] / f[1] - 1) < 2e-3)
+
+
+def test_spinning_web_pairs_split_by_n_omega_in_the_stationary_frame(preset):
+    """Nodal-diameter pairs: f_stationary = f_rotating +- n Omega / 2 pi (forward/backward), and
+    the rotating-frame frequency rises with speed (centrifugal stiffening is included)."""
+    omega = 100.0
+    m = model.build(config.load(preset("modal_test")), "elastic")
+    rest = modal.modes(m, fmax=700.0)
+    spin = modal.modes(m, fmax=750.0, speed=omega)
+    for n in (2, 3):
+        sel = [i for i, (fam, k) in enumerate(zip(spin.family, spin.nodal_diameters))
+               if fam == "nodal-diameter" and k == n]
+        assert sorted(spin.whirl[i] for i in sel) == ["backward", "forward"]
+        for i in sel:
+            sign = 1 if spin.whirl[i] == "forward" else -1
+            assert np.isclose(spin.frequency_hz[i],
+                              spin.frequency_rotating_hz[i] + sign * n * omega / (2 * np.pi))
+        f0 = min(f for f, fam, k in zip(rest.frequency_hz, rest.family, rest.nodal_diameters)
+                 if fam == "nodal-diameter" and k == n)
+        assert all(spin.frequency_rotating_hz[i] > f0 for i in sel)
+    assert np.all(spin.damping_ratio > -modal.UNSTABLE_ZETA)     # undamped: no growing mode

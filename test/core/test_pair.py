@@ -81,3 +81,32 @@ def test_pair_needs_mesh_and_teeth(preset):
 def test_override_of_an_aliased_body_changes_only_that_body(preset):
     cfg = config.load(preset("dem_vs_rgm"), ["gear.web.thickness=0.02"])
     assert cfg.gear.web.thickness == 0.02 and cfg.pinion.web.thickness == 0.01
+
+
+def test_thin_web_has_more_modes_than_rgm_and_thick_web_is_close(preset):
+    """Paper §3.3: the thin web adds out-of-plane nodal-diameter modes below 10 kHz; with the
+    thick web the first modes come close to the RGM's."""
+    def distinct(res):
+        out = []
+        for f in res.frequency_hz:
+            if not out or abs(f / out[-1] - 1) > 1e-3:
+                out.append(f)
+        return out
+    runs = {}
+    for name in ("instance1", "instance2"):
+        cfg = config.load(preset(name))
+        for kind in ("elastic", "rgm"):
+            runs[name, kind] = modal.modes(model.build(cfg, kind), fmax=10000.0, speed=0.0)
+    thin, thin_rgm = runs["instance1", "elastic"], runs["instance1", "rgm"]
+    assert len(distinct(thin)) >= 2 * len(distinct(thin_rgm))
+    assert {n for f, n in zip(thin.family, thin.nodal_diameters) if f == "nodal-diameter"} \
+        >= {2, 3}
+    thick, thick_rgm = runs["instance2", "elastic"], runs["instance2", "rgm"]
+    assert len(distinct(thick)) < len(distinct(thin))
+    # first three (two axial, torsional): measured 0.18 %, 0.13 %, 6.7 % off the RGM; the thin
+    # web's torsional mode is 25 % off
+    err_thick = np.abs(thick.frequency_hz[:3] / thick_rgm.frequency_hz[:3] - 1)
+    assert np.all(err_thick[:2] < 0.01) and err_thick[2] < 0.1
+    tors = lambda r: next(f for f, fam in zip(r.frequency_hz, r.family)  # noqa: E731
+                          if fam == "torsional")
+    assert abs(tors(thick) / tors(thick_rgm) - 1) < abs(tors(thin) / tors(thin_rgm) - 1)

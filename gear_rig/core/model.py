@@ -70,6 +70,28 @@ class Model:
         return sum((self.mats[f"{name}:{b}"] for b in self.body_names),
                    sp.csr_matrix((self.n_full, self.n_full)))
 
+    def torque_load(self, power: float | None = None, speed: float | None = None) -> np.ndarray:
+        """Full-size load vector of the pair's torques (N m on th_x): the input torque
+        ``T_p = P / Omega`` (about +x) on the pinion shaft's first node (the input end) and the
+        balancing output torque ``T_p z_g / z_p`` about +x (against the gear, which turns
+        backwards) on the gear shaft's last node, so the loads do no work on the geared rigid
+        rotation.  Defaults: ``operating.power`` and ``.speed``."""
+        op = self.config.operating
+        power = op.power if power is None else float(power)
+        speed = op.speed if speed is None else float(speed)
+        f = np.zeros(self.n_full)
+        if self.config.gear is None or power == 0.0:
+            return f
+        if speed <= 0.0:
+            raise ModelError(f"operating.speed: {speed!r} is not allowed with power {power!r} W; "
+                             f"allowed: > 0 rad/s (the torque is P / speed)")
+        t_p = power / speed
+        ratio = self.config.gear.teeth.count / self.config.pinion.teeth.count
+        dm = self.dofmap
+        f[dm.dof(dm.nodes("pinion.shaft")[0], "th_x")] = t_p
+        f[dm.dof(dm.nodes("gear.shaft")[-1], "th_x")] = t_p * ratio
+        return f
+
     def speeds(self, speed: float) -> dict:
         """Each body's speed about +x for a pinion speed (the gear turns the other way)."""
         out = {"pinion": float(speed)}

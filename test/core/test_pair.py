@@ -110,3 +110,14 @@ def test_thin_web_has_more_modes_than_rgm_and_thick_web_is_close(preset):
     tors = lambda r: next(f for f, fam in zip(r.frequency_hz, r.family)  # noqa: E731
                           if fam == "torsional")
     assert abs(tors(thick) / tors(thick_rgm) - 1) < abs(tors(thin) / tors(thin_rgm) - 1)
+
+
+def test_torque_loads_balance_on_the_geared_rotation(preset):
+    m = model.build(config.load(preset("instance1")), "rgm")
+    f = m.torque_load()
+    assert np.isclose(f.max(), 5.0e4 / 500.0)            # 100 N m input at 500 rad/s
+    g = modal.geared_rotation(m)
+    assert abs(f @ g) < 1e-9 * np.abs(f).max() * np.abs(g).max()
+    from gear_rig.core.errors import ModelError
+    with pytest.raises(ModelError, match="operating.speed"):
+        m.torque_load(speed=0.0)

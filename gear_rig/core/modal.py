@@ -100,7 +100,8 @@ def _undamped(M, K, k: int, sigma: float):
         order = np.argsort(w2)
         return w2[order][:k], V[:, order][:, :k]
     try:
-        w2, V = spla.eigsh(K, k=k, M=M, sigma=sigma, which="LM")
+        w2, V = spla.eigsh(K, k=k, M=M, sigma=sigma, which="LM",
+                            v0=np.random.default_rng(0).standard_normal(n))
     except (RuntimeError, spla.ArpackNoConvergence) as exc:
         raise SolverError(f"eigen-solver did not converge ({exc}); try fewer modes") from None
     order = np.argsort(w2)
@@ -120,7 +121,8 @@ def _quadratic(M, C, K, k: int, sigma: float):
         lu = spla.splu((A - sigma * B).tocsc())
         op = spla.LinearOperator(A.shape, matvec=lambda v: lu.solve(B @ v), dtype=float)
         try:
-            mu, Z = spla.eigs(op, k=min(2 * k + 2, 2 * n - 2), which="LM")
+            mu, Z = spla.eigs(op, k=min(2 * k + 2, 2 * n - 2), which="LM",
+                              v0=np.random.default_rng(0).standard_normal(2 * n))
         except (RuntimeError, spla.ArpackNoConvergence) as exc:
             raise SolverError(f"eigen-solver did not converge ({exc}); try fewer modes") \
                 from None
@@ -138,16 +140,23 @@ def modes(model: Model, count: int = 20, fmax: float | None = None,
     speed = model.config.operating.speed if speed is None else float(speed)
     M, C, K = model.reduced(speed)
     n = M.shape[0]
+    # Jacobi scaling q = D q~ (D = diag(K)^-1/2): same eigenvalues, far better conditioned
+    # factorisations when parts differ in stiffness by orders of magnitude (dem: web and rim
+    # at 2.1e18 Pa on a steel shaft; measured: DEM-RGM scatter 1e-3 -> 1e-6)
+    kd = np.abs(K.diagonal())
+    scale = 1.0 / np.sqrt(np.where(kd > 0, kd, 1.0))
+    D = sp.diags(scale)
+    M, C, K = ((D @ A @ D).tocsc() for A in (M, C, K))
     sigma = -1.0  # rad^2/s^2: below every eigenvalue, so K - sigma M is regular
     k = min(count + 8, n - 2)
     while True:
-        res, complete = _solve(model, M, C, K, k, sigma, speed, count, fmax)
+        res, complete = _solve(model, M, C, K, k, sigma, speed, count, fmax, scale)
         if complete or k >= n - 2:
             return res
         k = min(2 * k, n - 2)
 
 
-def _solve(model, M, C, K, k, sigma, speed, count, fmax):
+def _solve(model, M, C, K, k, sigma, speed, count, fmax, scale):
     """The lowest ``k`` roots as a ModalResult (count / fmax applied in the reporting frame),
     and whether they surely hold every mode asked for: seen from the stationary frame a mode
     moves down by up to k_max Omega / 2 pi, so the solved band must reach that far beyond."""
@@ -162,6 +171,9 @@ def _solve(model, M, C, K, k, sigma, speed, count, fmax):
         lam, V = _quadratic(M, C, K, k, sigma)
         f_rot = np.abs(lam.imag) / (2 * np.pi)
         zeta = -lam.real / np.maximum(np.abs(lam), 1e-300)
+    V = scale[:, None] * V                      # back from the scaled coordinates
+    if V.shape[1]:
+        V = V / np.abs(V).max(axis=0)           # each shape: largest component of modulus 1
     f_top = f_rot.max() if len(f_rot) else 0.0
     # vibration modes only: rigid-body, geared-rotation and overdamped roots are left out
     keep = (f_rot > RIGID_HZ) & (zeta < OVERDAMPED) & ~_is_geared_rotation(model, V)
@@ -345,7 +357,7 @@ def classify(model: Model, phi: np.ndarray):
 
 def _whirl_sense(model: Model, phi: np.ndarray) -> int:
     """+1 forward / -1 backward (about +x) from the shaft's circular lateral components."""
-    if np.isrealobj(phi) or np.allclose(phi.imag, 0.0):
+    if np.isrealobj(phi) or np.abs(phi.imag).max() <= 1e-9 * np.abs(phi).max():
         return 0
     dm = model.dofmap
     n = model.shaft_nodes

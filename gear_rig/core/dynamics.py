@@ -121,13 +121,16 @@ class OutputMap:
     """Response channels as rows over the reduced coordinates.
 
     ``disp`` rows: DTE (1), shaft torsion (one per body), rim points (6 each); ``bearing`` rows:
-    u_x, u_y, u_z of each support node (body frame), ``bearing_body`` the body index of each."""
+    u_x, u_y, u_z of each support node (body frame), then of each extra sensor node
+    (``sensor_names``, the last ``len(sensor_names)`` of ``bearing_names``); ``bearing_body`` the
+    body index of each."""
     disp: sp.csr_matrix
     bearing: sp.csr_matrix
     bearing_body: np.ndarray
     bearing_names: tuple
     torsion_names: tuple
     rim_names: tuple
+    sensor_names: tuple = ()
 
     @property
     def n_torsion(self) -> int:
@@ -210,10 +213,13 @@ class Equations:
 
     # ------------------------------------------------------------------ from a model
     @classmethod
-    def from_model(cls, model, damping=None, rim_points=None) -> "Equations":
+    def from_model(cls, model, damping=None, rim_points=None, sensors=None) -> "Equations":
         """Equations of ``model`` (a pair or one rotor).  ``rim_points``: {body: [rim node
         positions in its rim's node list]} for the rim channels (default: the rim node at
-        polar angle 0 of each flexible body; none for rgm)."""
+        polar angle 0 of each flexible body; none for rgm).  ``sensors``: {name: global node}
+        extra accelerometer points (web or shaft nodes) after the bearings; their acceleration
+        is that of the node's translations with the shaft-axis frame terms (:func:`bearing_rows`),
+        exact at rest and for on-axis nodes."""
         from .config import bodies as config_bodies
         cfg, T, dm = model.config, model.T.tocsr(), model.dofmap
         alpha, beta = damping_of(cfg, damping)
@@ -268,7 +274,8 @@ class Equations:
 
             mesh = MeshEq(h, kfun, float(pair.pinion.z), float(k_mean), h_body)
             info.update(pair=pair, r_b={"pinion": pair.pinion.r_b, "gear": pair.gear.r_b})
-        outputs = _outputs(model, T, gear_nodes, info.get("r_b"), rim_points, config_bodies(cfg))
+        outputs = _outputs(model, T, gear_nodes, info.get("r_b"), rim_points, config_bodies(cfg),
+                           sensors)
 
         def force_map(node, direction, pinion_angle=0.0):
             node = int(node)
@@ -345,7 +352,7 @@ def _direction(direction, body_angle: float) -> np.ndarray:
     return v
 
 
-def _outputs(model, T, gear_nodes, r_b, rim_points, cfg_bodies) -> OutputMap:
+def _outputs(model, T, gear_nodes, r_b, rim_points, cfg_bodies, sensors=None) -> OutputMap:
     dm = model.dofmap
     rows, names_t, names_r = [], [], []
 
@@ -381,10 +388,20 @@ def _outputs(model, T, gear_nodes, r_b, rim_points, cfg_bodies) -> OutputMap:
                 brow.append(row(NDOF * int(node) + d))
             bbody.append(model.body_names.index(name))
             bnames.append(f"{name}.{s.at}")
+    for sname, node in (sensors or {}).items():
+        node = int(node)
+        if not 0 <= node < dm.n_nodes:
+            raise ModelError(f"sensor {sname!r} node: {node!r} is not allowed; allowed: 0.."
+                             f"{dm.n_nodes - 1}")
+        for d in (UX, UY, UZ):
+            brow.append(row(NDOF * node + d))
+        bbody.append(model.body_names.index(dm.body[node]))
+        bnames.append(str(sname))
     disp = sp.csr_matrix(np.array(rows)) @ T
     bear = sp.csr_matrix(np.array(brow).reshape(-1, model.n_full)) @ T
     return OutputMap(sp.csr_matrix(disp), sp.csr_matrix(bear), np.array(bbody, dtype=int),
-                     tuple(bnames), tuple(names_t), tuple(names_r))
+                     tuple(bnames), tuple(names_t), tuple(names_r),
+                     tuple(str(k) for k in (sensors or {})))
 
 
 def bearing_rows(u, v, a, body_speed) -> np.ndarray:

@@ -1061,7 +1061,9 @@ class Block:
     the shaft nodes carrying the webs (rad, about +x, body frame); ``bearing_acc`` (n, bearings,
     3) x/y/z accelerations of the support nodes in the stationary frame (m/s^2); ``rim`` (n,
     points, 6) rim-point displacements and rotations in the body frame; ``mesh_force`` (N);
-    ``hammer_force`` (N, the sum of the applied pulses, through the same filter)."""
+    ``hammer_force`` (N, the sum of the applied pulses, through the same filter);
+    ``sensor_acc`` (n, sensors, 3) the extra accelerometer points (``sensors=`` of
+    :class:`Stepper`), x/y/z in the stationary frame (m/s^2)."""
     time: np.ndarray
     sample_index: np.ndarray
     speed: np.ndarray
@@ -1075,6 +1077,8 @@ class Block:
     bearing_names: tuple = ()
     torsion_names: tuple = ()
     rim_names: tuple = ()
+    sensor_acc: np.ndarray | None = None
+    sensor_names: tuple = ()
 
     def __len__(self) -> int:
         return len(self.time)
@@ -1088,6 +1092,9 @@ class Block:
         for i, nm in enumerate(self.bearing_names):
             for j, ax in enumerate("xyz"):
                 out[f"acc.{nm}.{ax}"] = self.bearing_acc[:, i, j]
+        for i, nm in enumerate(self.sensor_names):
+            for j, ax in enumerate("xyz"):
+                out[f"acc.{nm}.{ax}"] = self.sensor_acc[:, i, j]
         for i, nm in enumerate(self.rim_names):
             for j, d in enumerate(("u_x", "u_y", "u_z", "th_x", "th_y", "th_z")):
                 out[f"rim.{nm}.{d}"] = self.rim[:, i, j]
@@ -1115,7 +1122,7 @@ class Stepper:
                  cutoff_hz: float = DEFAULT_CUTOFF_HZ, damping=None, rim_points=None,
                  seed: int = 0, noise: dict | None = None, start: str = "equilibrium",
                  antialias: bool = True, equations: Equations | None = None,
-                 **integrator_options):
+                 sensors: dict | None = None, **integrator_options):
         if not sample_rate > 0:
             raise ModelError(f"sample_rate: {sample_rate!r} is not allowed; allowed: > 0 Hz")
         if integrator not in ("fast", "reference"):
@@ -1124,7 +1131,7 @@ class Stepper:
         if start not in ("equilibrium", "rest"):
             raise ModelError(f"start: {start!r} is not allowed; allowed: equilibrium, rest")
         self.eq = equations if equations is not None else \
-            Equations.from_model(model, damping, rim_points)
+            Equations.from_model(model, damping, rim_points, sensors)
         cfg = model.config if model is not None else None
         op = cfg.operating if cfg is not None else None
         self.speed_ = float(speed if speed is not None else (op.speed if op else 0.0))
@@ -1147,8 +1154,9 @@ class Stepper:
         self.sample = 0
         self.pending: list = []
         out = self.eq.outputs
-        self._names = (out.bearing_names, out.torsion_names, out.rim_names) if out else \
-            ((), (), ())
+        ns = len(out.sensor_names) if out else 0
+        self._names = (out.bearing_names[:len(out.bearing_names) - ns], out.torsion_names,
+                       out.rim_names, out.sensor_names) if out else ((), (), (), ())
         self.noise = dict(noise or {})
         self.rng = np.random.Generator(np.random.PCG64(seed))
         filt = self.substeps > 1 and antialias
@@ -1192,6 +1200,17 @@ class Stepper:
             self._torque(sp_, power, torque, None)
         self.speed_, self.torque_ = sp_, tq
         self.integ.set_operating(sp_, tq)
+
+    def reset(self, speed: float | None = None, power: float | None = None,
+              torque: float | None = None) -> None:
+        """Start afresh at an operating point (sample 0, no pending hits, filter emptied) from
+        the static equilibrium there; the reduced bases are kept (a sweep re-uses them)."""
+        self.set_operating(speed, power, torque)
+        self.integ.step_index, self.integ.anchor = 0, (0, 0.0)
+        self.integ.equilibrium()
+        self.sample, self.pending = 0, []
+        if self.decimator is not None:
+            self.decimator.hist = None
 
     def step(self, n_samples: int, hammer=()) -> Block:
         """Advance by ``n_samples`` output samples; ``hammer``: hits (:class:`Hit`, dicts or
@@ -1284,6 +1303,8 @@ class Stepper:
             dte += self.noise["dte"] * self.rng.standard_normal(n)
         if self.noise.get("bearing_acc") and nb:
             acc = acc + self.noise["bearing_acc"] * self.rng.standard_normal(acc.shape)
+        ns = len(self._names[3])
+        sens, acc = acc[:, nb - ns:], acc[:, :nb - ns]
         k = nd + 3 * nb
         return Block(time=idx / self.sample_rate, sample_index=idx.astype(np.int64),
                      speed=Y[:, k + 3].copy(), pinion_angle=Y[:, k + 2].copy(), dte=dte,
@@ -1291,4 +1312,5 @@ class Stepper:
                      rim=Y[:, 1 + nt:1 + nt + 6 * nr].reshape(n, nr, 6).copy(),
                      bearing_acc=np.ascontiguousarray(acc), mesh_force=Y[:, k].copy(),
                      hammer_force=Y[:, k + 1].copy(), bearing_names=self._names[0],
-                     torsion_names=self._names[1], rim_names=self._names[2])
+                     torsion_names=self._names[1], rim_names=self._names[2],
+                     sensor_acc=np.ascontiguousarray(sens), sensor_names=self._names[3])

@@ -280,3 +280,18 @@ def test_stepper_rejects_bad_input(rgm_pair):
         st.step(10, hammer=[(1, 10**6, "u_y")])
     with pytest.raises(ModelError, match="speed > 0"):
         st.set_operating(speed=0.0, power=1e4)
+
+
+def test_sensor_points_match_the_bearing_channels_and_reset_restarts(rgm_pair):
+    m = rgm_pair
+    start = int(m.dofmap.nodes("pinion.shaft")[0])
+    st = Stepper(m, sample_rate=51200, speed=300.0, torque=80.0, sensors={"pin_in": start})
+    b = st.step(2000)
+    assert b.sensor_names == ("pin_in",) and b.sensor_acc.shape == (2000, 1, 3)
+    i = b.bearing_names.index("pinion.start")
+    np.testing.assert_allclose(b.sensor_acc[:, 0], b.bearing_acc[:, i], rtol=1e-12, atol=1e-12)
+    assert np.std(b.sensor_acc[:, 0, 1]) > 0
+    st.reset(speed=300.0, torque=80.0)
+    again = st.step(2000)
+    np.testing.assert_array_equal(again.dte, b.dte)
+    assert again.sample_index[0] == 1

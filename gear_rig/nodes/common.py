@@ -1,0 +1,92 @@
+"""What every node shares: the main-loop pattern, parameters with descriptors, QoS, rejections.
+
+Main loop (ros-notes): ``rclpy.init(args)``, spin, catch KeyboardInterrupt and
+ExternalShutdownException, destroy the node, ``try_shutdown``.  SIGTERM is turned into the same
+clean path (so a recorder closes its bag).
+"""
+from __future__ import annotations
+
+import math
+import signal
+import sys
+from typing import Callable
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+NAMESPACE = "/gear_rig"
+BLOCK_DEPTH = 200
+DEPTH = 1000
+
+
+def reliable_qos(depth: int = DEPTH) -> QoSProfile:
+    """Reliable, volatile, keep-last ``depth``: for everything recorded."""
+    return QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
+                      history=HistoryPolicy.KEEP_LAST, depth=depth)
+
+
+def latched_qos() -> QoSProfile:
+    """Reliable, transient-local, depth 1: a late joiner still gets the last message."""
+    return QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                      history=HistoryPolicy.KEEP_LAST, depth=1)
+
+
+def declare(node, name: str, default, description: str, lo=None, hi=None, step=None,
+            read_only: bool = False):
+    """Declare a parameter with a descriptor (and a range for numbers); return its value."""
+    d = ParameterDescriptor(description=description, read_only=read_only)
+    if lo is not None or hi is not None:
+        if isinstance(default, bool):
+            pass
+        elif isinstance(default, int):
+            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi),
+                                            step=int(step or 0))]
+        elif isinstance(default, float):
+            d.floating_point_range = [FloatingPointRange(from_value=float(lo),
+                                                         to_value=float(hi),
+                                                         step=float(step or 0.0))]
+    return node.declare_parameter(name, default, d).value
+
+
+def finite(value) -> bool:
+    try:
+        return math.isfinite(float(value))
+    except (TypeError, ValueError):
+        return False
+
+
+def reject(node, field: str, value, allowed: str) -> None:
+    """Warn about a rejected input, naming the field, the value and what is allowed."""
+    node.get_logger().warning(f"rejected {field}={value!r}: allowed {allowed}")
+
+
+def _sigterm(*_):
+    raise KeyboardInterrupt
+
+
+def run(make_node: Callable, args=None, executor=None) -> int:
+    """Create the node, spin until Ctrl-C / SIGTERM / shutdown, clean up; 0 on a clean exit.
+    ``make_node()`` runs after ``rclpy.init``; ``node.close()`` is called if it has one."""
+    rclpy.init(args=sys.argv if args is None else args)
+    signal.signal(signal.SIGTERM, _sigterm)
+    node = None
+    try:
+        node = make_node()
+        if executor is None:
+            rclpy.spin(node)
+        else:
+            executor.add_node(node)
+            executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -96,7 +96,97 @@ def parser() -> argparse.ArgumentParser:
     k.add_argument("--json", action="store_true", help="print one JSON object")
     k.add_argument("--plot", metavar="FILE", help="draw k_m over the periods (PNG)")
     k.set_defaults(func=_cmd_mesh_stiffness)
+    _add_sweep_commands(sub)
     return p
+
+
+def _sweep_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--mesh-hz", required=True, type=_span, metavar="START:STOP:COUNT",
+                   help="mesh frequencies (Hz), e.g. 100:10000:200")
+    p.add_argument("--torque", type=float, metavar="N_M",
+                   help="input torque held over the sweep (default: the preset's power at its "
+                        "nominal speed)")
+    p.add_argument("--workers", type=_positive_int, help="processes (default: all CPUs)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--out", metavar="FILE", help="write the results (CSV, or JSON if .json)")
+    p.add_argument("--plot", metavar="FILE", help="draw RMS of DTE and accelerations (PNG)")
+
+
+def _run_sweeps(args, jobs):
+    """Run (label, cfg, kind) sweeps with a progress bar; print, save and plot them."""
+    from .core import sweep
+    start, stop, count = args.mesh_hz
+    f_m = sweep.mesh_frequencies(start, stop, count)
+    bar = sweep.progress_bar()
+    results = []
+    for label, cfg, kind in jobs:
+        if bar and len(jobs) > 1:
+            sys.stderr.write(f"{label or kind}:\n")
+        results.append(sweep.sweep(cfg, kind, f_m, torque=args.torque, workers=args.workers,
+                                   progress=bar, label=label))
+    if args.out:
+        if args.out.endswith(".json"):
+            from pathlib import Path
+            Path(args.out).write_text(json.dumps([r.to_dict() for r in results]))
+        else:
+            sweep.write_csv(results, args.out)
+    if args.plot:
+        from .plotting import sweep_plot
+        sweep_plot(results, args.plot)
+    return results
+
+
+def _sweep_summary(r) -> str:
+    from .core import sweep
+    pk = sweep.peaks(r.mesh_frequency_hz, r.dte_rms_m)
+    top = sorted(pk, key=lambda i: -r.dte_rms_m[i])[:5]
+    cells = ", ".join(f"{r.mesh_frequency_hz[i]:.0f} Hz ({r.dte_rms_m[i]:.3g} m)"
+                      for i in sorted(top))
+    return (f"{r.label or r.model}: {len(r.mesh_frequency_hz)} points, "
+            f"{int(r.converged.sum())} converged; DTE RMS peaks at {cells or 'none'}")
+
+
+def _cmd_sweep(args) -> int:
+    from .core import config
+    cfg = config.load(args.config, args.overrides)
+    kinds = [k.strip() for k in args.model.split(",")]
+    bad = [k for k in kinds if k not in ("elastic", "dem", "rgm")]
+    if bad:
+        from .core.errors import ConfigError
+        raise ConfigError(f"--model: {bad[0]!r} is not allowed; allowed: elastic, dem, rgm "
+                          f"(or a comma list)")
+    results = _run_sweeps(args, [("" if len(kinds) == 1 else k, cfg, k) for k in kinds])
+    if args.json:
+        first = results[0].to_dict()
+        out = {k: first[k] for k in ("model", "mesh_frequency_hz", "dte_rms_m",
+                                     "accel_rms_m_s2", "speed_rad_s", "dte_mean_m",
+                                     "converged", "torque_nm", "bearing", "sample_rate_hz")}
+        out["frame"] = "stationary"
+        if len(results) > 1:
+            out["runs"] = [r.to_dict() for r in results]
+        print(json.dumps(out))
+        return 0
+    for r in results:
+        print(_sweep_summary(r))
+    return 0
+
+
+def _cmd_study(args) -> int:
+    from .core import config, sweep
+    data = config.apply_overrides(config.read_yaml(args.config), args.overrides)
+    paths, values = sweep.parse_vary(args.vary)
+    jobs = []
+    for v in values:
+        over = [f"{p}={json.dumps(v)}" for p in paths]
+        jobs.append((f"{'+'.join(paths)}={v}", config.from_dict(config.apply_overrides(data, over)),
+                     args.model))
+    results = _run_sweeps(args, jobs)
+    if args.json:
+        print(json.dumps({"vary": args.vary, "runs": [r.to_dict() for r in results]}))
+        return 0
+    for r in results:
+        print(_sweep_summary(r))
+    return 0
 
 
 def _cmd_modes(args) -> int:
@@ -191,6 +281,25 @@ def _cmd_mesh_stiffness(args) -> int:
         print(f"{r['helix_angle_deg']:>10.1f} {r['eps_alpha']:>7.3f} {r['eps_beta']:>7.3f} "
               f"{r['mean_stiffness_n_per_m']:>12.4g} {100 * r['peak_to_peak_fraction']:>8.1f}")
     return 0
+
+
+def _add_sweep_commands(sub) -> None:
+    s = sub.add_parser("sweep", help="steady-state RMS of DTE and bearing acceleration over "
+                                     "mesh frequency")
+    s.add_argument("config", help="YAML configuration (presets in config/)")
+    s.add_argument("--model", default="elastic", metavar="M[,M...]",
+                   help=MODEL_HELP + "; a comma list runs each (e.g. elastic,rgm)")
+    s.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="KEY.PATH=VALUE", help="override a configuration field; repeatable")
+    _sweep_args(s)
+    s.set_defaults(func=_cmd_sweep)
+    t = sub.add_parser("study", help="one sweep per value of a parameter (Figs. 19-23)")
+    _config_args(t)
+    t.add_argument("--vary", required=True, metavar="PATH[+PATH...]=V1,V2,...",
+                   help="field(s) to vary and their values, e.g. "
+                        "pinion.web.thickness+gear.web.thickness=0.01,0.02,0.03,0.04")
+    _sweep_args(t)
+    t.set_defaults(func=_cmd_study)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -125,3 +125,27 @@ def campbell_plot(rows, path) -> Path:
     ax.plot(w, w / (2 * np.pi), "k--", lw=0.8, label="1 x speed")
     return _finish(plt, fig, ax, "pinion speed (rad/s)", "frequency, stationary frame (Hz)",
                    path)
+
+
+def sweep_plot(results, path, natural_hz=None) -> Path:
+    """RMS of DTE and of the input bearing's x, y, z accelerations over mesh frequency, one
+    line per result (models or parameter values; the paper's Figs. 15-20, 22-23), log scale;
+    optional vertical lines at natural frequencies."""
+    plt = _plt()
+    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    for r in results:
+        lab = r.label or r.model
+        axes[0].semilogy(r.mesh_frequency_hz, r.dte_rms_m, lw=1, label=lab)
+        for i, ax in enumerate(axes[1:]):
+            ax.semilogy(r.mesh_frequency_hz, r.accel_rms_m_s2[:, i], lw=1, label=lab)
+    for ax in axes:
+        for f in natural_hz or ():
+            ax.axvline(f, color="0.6", lw=0.5, ls=":")
+    names = ["DTE RMS (m)"] + [f"acc {a} RMS (m/s^2)" for a in "xyz"]
+    for ax, n in zip(axes[:-1], names[:-1]):
+        ax.set_ylabel(n)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[0].set_title(f"{results[0].config}: steady state at {results[0].torque_nm:g} N m, "
+                      f"bearing {results[0].bearing}", fontsize=9)
+    return _finish(plt, fig, axes[-1], "mesh frequency (Hz)", names[-1], path)

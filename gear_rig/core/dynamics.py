@@ -502,7 +502,9 @@ class Newmark:
     The effective matrix ``A = K + 2/dt C + 4/dt^2 M`` is factorised once per operating point;
     each step solves ``(A + k h h^T) q = r`` as ``A^-1 r - k A^-1 h (h.A^-1 r)/(1 + k h.A^-1 h)``
     with the exact ``h`` and ``k`` of that instant.  Unconditionally stable, second order, no
-    numerical damping (energy conserved exactly for a constant undamped system).
+    numerical damping (energy conserved exactly for a constant undamped system).  Contact loss
+    (``contact_loss``, default on): when that step's mesh force would pull (its sign opposite to
+    the torque's, the loaded flank), the step is taken without the mesh (the teeth separate).
 
     Interface shared with the fast integrator (:mod:`gear_rig.core.stepper`): ``set_operating``,
     ``equilibrium``, ``advance(n, hits)`` -> raw rows, ``get_state`` / ``set_state``.
@@ -510,8 +512,10 @@ class Newmark:
 
     name = "reference"
 
-    def __init__(self, eq: Equations, dt: float, speed: float = 0.0, torque: float = 0.0):
+    def __init__(self, eq: Equations, dt: float, speed: float = 0.0, torque: float = 0.0,
+                 contact_loss: bool = True):
         self.eq, self.dt = eq, float(dt)
+        self.contact_loss = bool(contact_loss)
         n = eq.n
         self.q, self.v, self.a = np.zeros(n), np.zeros(n), np.zeros(n)
         self.F = 0.0
@@ -588,6 +592,7 @@ class Newmark:
         wb = eq.body_speeds(self.speed)
         M, C, lu = self._M, self._C, self._lu
         q, v, a = self.q, self.v, self.a
+        sgn = 0.0 if not self.contact_loss else (1.0 if self.torque >= 0 else -1.0)
         for j in range(n):
             h, k = self._mesh(thetas[j])
             f = self.f0.copy()
@@ -600,8 +605,12 @@ class Newmark:
             x = lu.solve(r)
             if h is not None:
                 z = lu.solve(h)
-                x = x - z * (k * float(h @ x) / (1.0 + k * float(h @ z)))
-                F = k * float(h @ x)
+                xk = x - z * (k * float(h @ x) / (1.0 + k * float(h @ z)))
+                F = k * float(h @ xk)
+                if sgn * F < 0.0:                    # contact loss: the teeth separate
+                    F = 0.0
+                else:
+                    x = xk
             else:
                 F = 0.0
             a1 = c0 * (x - q) - c1 * v - a

@@ -184,8 +184,21 @@ def gauss_coefficients_dense(D: np.ndarray, dt: float) -> dict:
 # --------------------------------------------------------------------------------------------
 # kernels
 # --------------------------------------------------------------------------------------------
+def _contact_sets(s1, s2, k1, k2, g11, g12, g21, g22, sgn):
+    """Stage loads with contact loss when the linear solve gave a separating stage: ``F_i =
+    k_i delta_i`` where in contact (``sgn F_i >= 0``), ``F_i = 0`` where apart (``sgn delta_i
+    <= 0``), ``delta_i = s_i + sum_j g_ij F_j``; the first consistent active set."""
+    F1 = k1 * s1 / (1.0 - k1 * g11)                  # stage 1 alone in contact
+    if sgn * F1 >= 0.0 and sgn * (s2 + g21 * F1) <= 0.0:
+        return F1, 0.0
+    F2 = k2 * s2 / (1.0 - k2 * g22)                  # stage 2 alone
+    if sgn * F2 >= 0.0 and sgn * (s1 + g12 * F2) <= 0.0:
+        return 0.0, F2
+    return 0.0, 0.0
+
+
 def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, frac, kappa,
-                 has_mesh, ext_step, ext_c, ext_r, CT, CRT, X_out, W_out, F_out):
+                 has_mesh, ext_step, ext_c, ext_r, CT, CRT, X_out, W_out, F_out, sgn):
     """One chunk of steps (compiled by numba; :func:`_kernel_py` is the same in numpy).
 
     ``x`` (2 nc): real parts then imaginary parts of the complex modal coordinates; ``w`` the
@@ -193,8 +206,10 @@ def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, f
     mesh at the Gauss nodes (``s_i = Re(c_i . E_i x) + const``, the constant parts and ``G_ij``
     read from per-body scalar tables ``stabs`` at the stage angles), the 2x2 solve of ``F_i =
     kappa_i delta_i``, the end state ``x = E x + KE + W_1 b_1 F_1 + W_2 b_2 F_2`` and the end
-    load ``F = kappa s / (1 + kappa c_r)``.  Short single-purpose loops over zero-based views,
-    so that they vectorise.
+    load ``F = kappa s / (1 + kappa c_r)``.  Contact loss (``sgn`` = +1 or -1, the loaded
+    flank's sign of F; 0: linear mesh): ``F_i = kappa_i max(sgn delta_i, 0) sgn``, the 2x2
+    complementarity solved exactly by trying the active sets (both, stage 1, stage 2, none).
+    Short single-purpose loops over zero-based views, so that they vectorise.
 
     ``ecoef`` (12, nc): real and imaginary parts of E, KE, E_1, E_2, W_1, W_2.  ``tabs`` (2, N+1,
     2 nc): the input ``b`` and output ``c`` vectors of the contact point over the body angle
@@ -259,7 +274,7 @@ def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, f
                 i2 = idx[b, k, 1]
                 f2 = frac[b, k, 1]
                 L = coff[b + 1] - coff[b]
-                for o in range(0, 2 * nc, nc):
+                for o in range(0, 2 * nc, max(nc, 1)):
                     lo = o + coff[b]
                     hi = lo + L
                     ta, tb, out = tabs[1, i1, lo:hi], tabs[1, i1 + 1, lo:hi], c1[lo:hi]
@@ -317,6 +332,8 @@ def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, f
             det = m11 * m22 - m12 * m21
             F1 = (k1 * s1 * m22 - m12 * k2 * s2) / det
             F2 = (m11 * k2 * s2 - m21 * k1 * s1) / det
+            if sgn != 0.0 and (sgn * F1 < 0.0 or sgn * F2 < 0.0):
+                F1, F2 = _contact_sets(s1, s2, k1, k2, g11, g12, g21, g22, sgn)
             # x = xe + W_1 b_1 F_1 + W_2 b_2 F_2
             for j in range(nc):
                 xr[j] = xer[j] + (W1r[j] * b1r[j] - W1i[j] * b1i[j]) * F1 + \
@@ -333,7 +350,7 @@ def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, f
                 ie = idx[b, k, 2]
                 fe = frac[b, k, 2]
                 L = coff[b + 1] - coff[b]
-                for o in range(0, 2 * nc, nc):
+                for o in range(0, 2 * nc, max(nc, 1)):
                     lo = o + coff[b]
                     hi = lo + L
                     ta, tb, out = tabs[1, ie, lo:hi], tabs[1, ie + 1, lo:hi], c1[lo:hi]
@@ -347,6 +364,8 @@ def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, f
                 se += c1r[j] * xr[j] - c1i[j] * xi[j]
             ke = kappa[k, 2]
             Fe = ke * se / (1.0 + ke * ctot)
+            if sgn * Fe < 0.0:
+                Fe = 0.0
         if use_ext:
             p += 1
         Xk = X_out[k]
@@ -359,7 +378,7 @@ def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, f
 
 
 def _kernel_py(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, frac, kappa,
-               has_mesh, ext_step, ext_c, ext_r, CT, CRT, X_out, W_out, F_out):
+               has_mesh, ext_step, ext_c, ext_r, CT, CRT, X_out, W_out, F_out, sgn):
     """:func:`_kernel_loop` in numpy (vectorised over the modes of each step)."""
     nc = x.shape[0] // 2
     nb = len(coff) - 1
@@ -407,11 +426,15 @@ def _kernel_py(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, fra
             k1, k2, ke = kappa[k]
             Mx = np.array([[1.0 - k1 * g11, -k1 * g12], [-k2 * g21, 1.0 - k2 * g22]])
             F1, F2 = np.linalg.solve(Mx, [k1 * s1, k2 * s2])
+            if sgn != 0.0 and (sgn * F1 < 0.0 or sgn * F2 < 0.0):
+                F1, F2 = _contact_sets(s1, s2, k1, k2, g11, g12, g21, g22, sgn)
             xi = xe + lerp(tc[2], k, 0, body, cj) * F1 + lerp(tc[3], k, 1, body, cj) * F2
             w = we + lerp(rtabs[2], k, 0, rbody, rj) * F1 + lerp(rtabs[3], k, 1, rbody, rj) * F2
             se = (lerp(tc[4], k, 2, body, cj) * xi).real.sum() + \
                 lerp(rtabs[4], k, 2, rbody, rj) @ w + slerp(k, 2, 2)
             Fe = ke * se / (1.0 + ke * slerp(k, 2, 7))
+            if sgn * Fe < 0.0:
+                Fe = 0.0
         else:
             xi, w, Fe = xe, we, 0.0
         if use_ext:
@@ -450,8 +473,9 @@ _TABLE_NB = None
 
 
 def _compiled():
-    global _KERNEL_NB, _TABLE_NB
+    global _KERNEL_NB, _TABLE_NB, _contact_sets
     if _KERNEL_NB is None and _numba is not None:
+        _contact_sets = _numba.njit(cache=True, fastmath=True)(_contact_sets)
         _KERNEL_NB = _numba.njit(cache=True, fastmath=True)(_kernel_loop)
         _TABLE_NB = _numba.njit(cache=True, fastmath=True)(_table_terms_loop)
     return _KERNEL_NB
@@ -497,14 +521,22 @@ class ModalIntegrator:
     just above the band dynamically, which a static correction cannot stand for);
     ``table_points``: contact positions tabulated per revolution
     (default 32 per rim node, >= 2048); ``residual``: static corrections on (default) or off;
-    ``kernel``: ``auto`` / ``numba`` / ``numpy``."""
+    ``kernel``: ``auto`` / ``numba`` / ``numpy``; ``contact_loss``: the teeth separate
+    (zero mesh force) instead of pulling (default on)."""
 
     name = "fast"
+    contact_loss = True
+
+    def _contact_sign(self) -> float:
+        """+1 / -1: the sign the mesh force keeps with contact loss (that of the torque, the
+        loaded flank); 0 for a linear mesh."""
+        return 0.0 if not self.contact_loss else (1.0 if self.torque >= 0 else -1.0)
 
     def __init__(self, eq: Equations, dt: float, speed: float = 0.0, torque: float = 0.0,
                  cutoff_hz: float = DEFAULT_CUTOFF_HZ, table_points: int | None = None,
-                 residual: bool = True, kernel: str = "auto"):
+                 residual: bool = True, kernel: str = "auto", contact_loss: bool = True):
         self.eq, self.dt = eq, float(dt)
+        self.contact_loss = bool(contact_loss)
         self.cutoff_hz = float(cutoff_hz)
         self.residual = bool(residual)
         if kernel not in ("auto", "numba", "numpy"):
@@ -953,7 +985,7 @@ class ModalIntegrator:
                             self.stabs, self.coff, self.roff, np.ascontiguousarray(idx),
                             np.ascontiguousarray(frac), np.ascontiguousarray(kappa),
                             bool(self.has_mesh), ext_step, ext_c, ext_r, self.CT, self.CRT,
-                            X, W, Fo))
+                            X, W, Fo, self._contact_sign()))
         nc = self.nc
         self.xi = x[:nc] + 1j * x[nc:]
         self.w = w
@@ -1148,7 +1180,9 @@ class Stepper:
             self.integ = ModalIntegrator(self.eq, self.dt, self.speed_, self.torque_,
                                          cutoff_hz=cutoff_hz, **integrator_options)
         else:
-            self.integ = Newmark(self.eq, self.dt, self.speed_, self.torque_)
+            self.integ = Newmark(self.eq, self.dt, self.speed_, self.torque_,
+                                 **{k: v for k, v in integrator_options.items()
+                                    if k == "contact_loss"})
         if start == "equilibrium":
             self.integ.equilibrium()
         self.sample = 0

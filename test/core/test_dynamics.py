@@ -45,13 +45,13 @@ def test_energy_is_conserved_in_undamped_free_vibration():
     w1, w2, wm = TWO_PI * 50, TWO_PI * 80, TWO_PI * 60
     eq = synthetic(np.diag([w1**2, w2**2]), h=[1.0, -1.0], k=lambda p: np.full(np.shape(p), wm**2))
     dt = 1e-3                                                   # w dt up to 0.8
-    ref = Newmark(eq, dt)
+    ref = Newmark(eq, dt, contact_loss=False)
     ref.q = np.array([1e-3, 0.0])
     ref.a = ref._accel(ref.q, ref.v, eq.mesh.h(0.0), wm**2, np.zeros(2))
     e0 = ref.energy()
     ref.advance(100_000)
     assert abs(ref.energy() / e0 - 1) < 1e-9
-    fast = ModalIntegrator(eq, dt / 2, cutoff_hz=1e6)            # w dt up to 0.4
+    fast = ModalIntegrator(eq, dt / 2, cutoff_hz=1e6, contact_loss=False)  # w dt <= 0.4
     B = fast.bodies[0]
     fast._set_z([np.concatenate([B.Phi.T @ np.array([1e-3, 0.0]), np.zeros(2)])])
     fast.F = wm**2 * 1e-3
@@ -135,10 +135,10 @@ def test_parametric_excitation_matches_the_floquet_exponent(ratio, grows):
     dt = T / 64
     n_per = 64
     n_periods = 60
-    fast = ModalIntegrator(eq, dt, speed=W, cutoff_hz=1e6)      # phase = speed t / 2 pi
+    fast = ModalIntegrator(eq, dt, speed=W, cutoff_hz=1e6, contact_loss=False)  # phase: W t/2pi
     fast._set_z([np.concatenate([fast.bodies[0].Phi.T @ [1e-6], [0.0]])])
     fast.F = k(0.0) * 1e-6
-    ref = Newmark(eq, dt / 2, speed=W)
+    ref = Newmark(eq, dt / 2, speed=W, contact_loss=False)
     ref.q = np.array([1e-6])
     ref.a = ref._accel(ref.q, ref.v, np.array([1.0]), k(0.0), np.zeros(1))
     for integ, sub in ((fast, 1), (ref, 2)):
@@ -183,7 +183,8 @@ def test_hammer_impulse_against_modal_superposition(rgm_pair):
     (mass-proportional damping: classical)."""
     m = rgm_pair
     alpha = 50.0
-    st = Stepper(m, speed=0.0, torque=0.0, damping=(alpha, 0.0), start="rest")
+    st = Stepper(m, speed=0.0, torque=0.0, damping=(alpha, 0.0), start="rest",
+                 contact_loss=False)                  # linear: superposition holds
     eq = st.eq
     node, dur, peak, at = int(m.info["gear_nodes"]["gear"]), 5e-4, 300.0, 20
     n = 2048
@@ -295,3 +296,29 @@ def test_sensor_points_match_the_bearing_channels_and_reset_restarts(rgm_pair):
     again = st.step(2000)
     np.testing.assert_array_equal(again.dte, b.dte)
     assert again.sample_index[0] == 1
+
+
+def test_contact_loss_rebound_follows_the_closed_form():
+    """A free mass whose only spring is the mesh, driven into contact at v0: with contact loss
+    it stays in contact for half a period pi / w_m and leaves at -v0 (F >= 0 throughout), then
+    flies freely; without contact loss it would oscillate harmonically."""
+    wm, v0 = TWO_PI * 200.0, 1e-3
+    eq = synthetic([[0.0]], h=[1.0], k=lambda p: np.full(np.shape(p), wm**2))
+    dt = 1.0 / 51200
+    n = int(round(2 * math.pi / wm / dt))            # one mesh period: contact, then flight
+    t = dt * (1 + np.arange(n))
+    t_c = math.pi / wm
+    exact = np.where(t < t_c, v0 / wm * np.sin(wm * t), -v0 * (t - t_c))
+    fast = ModalIntegrator(eq, dt, cutoff_hz=1e6)
+    fast._set_z([np.concatenate([fast.bodies[0].Phi.T @ [0.0], fast.bodies[0].Phi.T @ [v0]])])
+    y = fast.advance(n)
+    assert np.min(y["F"]) >= 0.0
+    assert np.max(np.abs(y["y"][:, 0] - exact)) < 0.01 * v0 / wm    # contact detection: O(dt)
+    ref = Newmark(eq, dt / 8)
+    ref.v = np.array([v0])
+    yr = ref.advance(8 * n)
+    assert np.min(yr["F"]) >= 0.0
+    assert np.max(np.abs(yr["y"][7::8, 0] - exact)) < 0.01 * v0 / wm
+    lin = ModalIntegrator(eq, dt, cutoff_hz=1e6, contact_loss=False)
+    lin._set_z([np.concatenate([lin.bodies[0].Phi.T @ [0.0], lin.bodies[0].Phi.T @ [v0]])])
+    assert np.min(lin.advance(n)["F"]) < -0.5 * wm * v0

@@ -32,6 +32,10 @@ setup(
     entry_points={
         "console_scripts": [
             "gear-rig = gear_rig.cli:main",
+            "simulator = gear_rig.nodes.simulator:main",
+            "hammer = gear_rig.nodes.hammer:main",
+            "frf = gear_rig.nodes.frf:main",
+            "recorder = gear_rig.nodes.recorder:main",
         ],
     },
 )

@@ -2,6 +2,11 @@
 from pathlib import Path
 
 import pytest
+from threadpoolctl import threadpool_limits
+
+# one BLAS thread: the 2-core machine runs the tests next to numba kernels and worker
+# processes, and multi-threaded BLAS on small products thrashed (34 ms vs 0.56 ms measured)
+_BLAS = threadpool_limits(1)
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config"

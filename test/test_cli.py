@@ -3,6 +3,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from gear_rig import cli
@@ -118,3 +119,47 @@ def test_campbell_flags_rotating_damping_instability_above_the_critical_speed(ca
                      "6", "--set", "damping.beta=1e-4", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["unstable_speeds_rad_s"] == [600.0, 800.0, 1000.0]
+
+
+PAIR = str(ROOT / "config" / "instance1.yaml")
+
+
+def test_sweep_json_contract_and_outputs(tmp_path):
+    csv, png = tmp_path / "s.csv", tmp_path / "s.png"
+    r = run("sweep", PAIR, "--model", "rgm,dem", "--mesh-hz", "1000:3000:3", "--workers", "1",
+            "--json", "--out", str(csv), "--plot", str(png))
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["model"] == "rgm" and out["mesh_frequency_hz"] == [1000.0, 2000.0, 3000.0]
+    assert len(out["dte_rms_m"]) == 3 and all(v > 0 for v in out["dte_rms_m"])
+    assert set(out["accel_rms_m_s2"]) == {"x", "y", "z"}
+    assert all(len(v) == 3 for v in out["accel_rms_m_s2"].values())
+    assert [run_["model"] for run_ in out["runs"]] == ["rgm", "dem"]
+    # DEM and RGM agree closely off resonance (the rigid limit)
+    a, b = (np.array(run_["dte_rms_m"]) for run_ in out["runs"])
+    assert np.max(np.abs(b / a - 1)) < 0.05
+    assert len(csv.read_text().splitlines()) == 1 + 6 and png.stat().st_size > 10_000
+
+
+def test_study_varies_both_webs(capsys):
+    assert cli.main(["study", PAIR, "--model", "rgm", "--mesh-hz", "2000:2000:1",
+                     "--workers", "1", "--vary",
+                     "pinion.web.thickness+gear.web.thickness=0.01,0.04", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    labels = [r["label"] for r in out["runs"]]
+    assert labels == ["pinion.web.thickness+gear.web.thickness=0.01",
+                      "pinion.web.thickness+gear.web.thickness=0.04"]
+    a, b = (r["dte_rms_m"][0] for r in out["runs"])
+    assert a != b                                  # the web's mass and inertia change the RGM
+
+
+@pytest.mark.parametrize("args,word", [
+    (["sweep", PAIR, "--mesh-hz", "10:5:3"], "mesh-hz"),
+    (["sweep", PAIR, "--mesh-hz", "100:200:2", "--model", "stiff"], "--model"),
+    (["sweep", PRESET, "--mesh-hz", "100:200:2", "--model", "rgm"], "gear pair"),
+    (["study", PAIR, "--mesh-hz", "100:200:2", "--vary", "nothing"], "vary"),
+])
+def test_sweep_bad_input_one_line(args, word):
+    r = run(*args)
+    assert r.returncode == 2 and word in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1

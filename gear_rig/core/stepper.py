@@ -52,6 +52,7 @@ DEFAULT_CUTOFF_HZ = 25e3      # below the 25.6 kHz Nyquist of 51.2 kHz (bench_st
 DEFAULT_RATE = 51200.0
 RESIDUAL_SHIFT = -(TWO_PI * 100.0) ** 2      # rad^2/s^2, regularises the free body's K
 CHUNK = 4096                                   # internal steps per kernel call
+FLUSH = 1e-200                                 # states below this are set to 0 per chunk
 
 
 # --------------------------------------------------------------------------------------------
@@ -580,17 +581,17 @@ class ModalIntegrator:
                   Phi.T @ (Mc @ Phi), m=Phi.shape[1])
         out = eq.outputs
         lu = spla.splu(sp.csc_matrix(Kref - RESIDUAL_SHIFT * Mb)) if self.residual else None
-        w2ref = np.diag(Phi.T @ (Kref @ Phi))
 
         def G(X):                              # residual flexibility of the truncated modes
+            """``G_r X = P^T K_s^-1 P X``, ``P = I - M Phi Phi^T`` (the retained modes' part of
+            the load removed before the solve, and of the result after): no cancellation of
+            the free rotation's large ``1 / shift`` term, which made ``h.G_r h`` negative on
+            the near-rigid DEM body (E = 2.1e18)."""
             X = np.asarray(X, dtype=float)
             if lu is None:
                 return np.zeros_like(X)
-            Y = lu.solve(X)
-            P = Phi.T @ X
-            P = P / ((w2ref - RESIDUAL_SHIFT)[:, None] if X.ndim == 2
-                     else (w2ref - RESIDUAL_SHIFT))
-            return Y - Phi @ P
+            Y = lu.solve(X - Mb @ (Phi @ (Phi.T @ X)))
+            return Y - Phi @ (Phi.T @ (Mb @ Y))
 
         Pd = out.disp[:, d].toarray() if out is not None else np.zeros((0, len(d)))
         for name, vec in (("tq", eq.f_torque), ("cf", eq.f_centrifugal)):
@@ -986,6 +987,10 @@ class ModalIntegrator:
                             np.ascontiguousarray(frac), np.ascontiguousarray(kappa),
                             bool(self.has_mesh), ext_step, ext_c, ext_r, self.CT, self.CRT,
                             X, W, Fo, self._contact_sign()))
+        # decayed modal states would sink into subnormal numbers, ~10x slower arithmetic
+        # (measured after a hammer hit): flush them, far below any physical amplitude
+        x[np.abs(x) < FLUSH] = 0.0
+        w[np.abs(w) < FLUSH] = 0.0
         nc = self.nc
         self.xi = x[:nc] + 1j * x[nc:]
         self.w = w

@@ -169,13 +169,15 @@ def steady_point(stepper, f_mesh: float, torque: float, teeth: int, bearing: int
 _WORKER: dict = {}
 
 
-def _make_stepper(cfg, kind, sample_rate, cutoff_hz, damping):
+def _make_stepper(cfg, kind, sample_rate, cutoff_hz, damping, integrator="fast", substeps=None):
     from . import model as model_mod
     from .stepper import Stepper
     mdl = model_mod.build(cfg, kind)
     op = cfg.operating
+    extra = {"cutoff_hz": cutoff_hz} if integrator == "fast" else \
+        {"substeps": substeps, "antialias": False}
     st = Stepper(mdl, sample_rate=sample_rate, speed=op.speed, power=op.power,
-                 cutoff_hz=cutoff_hz, damping=damping)
+                 damping=damping, integrator=integrator, **extra)
     return mdl, st
 
 
@@ -186,9 +188,9 @@ def one_thread():
     _WORKER["limits"] = threadpool_limits(1)
 
 
-def _init(cfg, kind, sample_rate, cutoff_hz, damping):
+def _init(*args):
     one_thread()
-    _WORKER["stepper"] = _make_stepper(cfg, kind, sample_rate, cutoff_hz, damping)[1]
+    _WORKER["stepper"] = _make_stepper(*args)[1]
 
 
 def _run(args):
@@ -199,12 +201,14 @@ def _run(args):
 def sweep(cfg, kind: str = "elastic", mesh_hz=None, torque: float | None = None,
           workers: int | None = None, sample_rate: float = 51200.0,
           cutoff_hz: float = 25e3, damping=None, tol: float = TOL, progress=None,
-          label: str = "") -> SweepResult:
+          label: str = "", integrator: str = "fast", substeps: int | None = None
+          ) -> SweepResult:
     """Steady-state DTE and input-bearing acceleration RMS over ``mesh_hz`` (Hz).
 
     ``torque`` (N m, input) defaults to ``operating.power / operating.speed``; ``workers``
     processes (default: the CPUs available, at most the points); ``progress(done, total)`` is
-    called as points finish."""
+    called as points finish; ``integrator='reference'`` (Newmark, ``substeps`` per output
+    sample, no filter) for checks of the fast one."""
     if cfg.gear is None or cfg.mesh is None:
         raise ConfigError(f"{cfg.name}: a sweep needs a gear pair (gear and mesh sections); "
                           f"allowed: e.g. config/instance1.yaml")
@@ -226,7 +230,8 @@ def sweep(cfg, kind: str = "elastic", mesh_hz=None, torque: float | None = None,
     if workers == 1:
         from threadpoolctl import threadpool_limits
         with threadpool_limits(1):
-            st = _make_stepper(cfg, kind, sample_rate, cutoff_hz, damping)[1]
+            st = _make_stepper(cfg, kind, sample_rate, cutoff_hz, damping, integrator,
+                               substeps)[1]
             for i, j in enumerate(jobs):
                 results[i] = steady_point(st, *j)
                 if progress:
@@ -234,26 +239,28 @@ def sweep(cfg, kind: str = "elastic", mesh_hz=None, torque: float | None = None,
     else:
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures.process import BrokenProcessPool
         ctx = mp.get_context("fork")
-        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init,
-                                 initargs=(cfg, kind, sample_rate, cutoff_hz, damping)) as ex:
-            futs = {ex.submit(_run, j): i for i, j in enumerate(jobs)}
-            for k, fut in enumerate(as_completed(futs)):
-                try:
+        try:
+            with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init,
+                                     initargs=(cfg, kind, sample_rate, cutoff_hz, damping,
+                                               integrator, substeps)) as ex:
+                futs = {ex.submit(_run, j): i for i, j in enumerate(jobs)}
+                for k, fut in enumerate(as_completed(futs)):
                     results[futs[fut]] = fut.result()
-                except GearRigError:
-                    raise
-                except Exception as exc:  # noqa: BLE001 - a worker died: say so plainly
-                    raise GearRigError(f"sweep worker failed: {exc}") from exc
-                if progress:
-                    progress(k + 1, len(jobs))
+                    if progress:
+                        progress(k + 1, len(jobs))
+        except BrokenProcessPool as exc:
+            raise GearRigError(f"sweep: a worker process died ({exc}); run with workers=1 "
+                               f"to see why") from exc
     return SweepResult(
         cfg.name, kind, float(torque), float(sample_rate), bname, f_m,
         np.array([r["speed"] for r in results]), np.array([r["dte_rms"] for r in results]),
         np.array([r["dte_mean"] for r in results]), np.array([r["acc"] for r in results]),
         np.array([r["converged"] for r in results]),
         np.array([r["simulated"] for r in results]), label,
-        {"teeth": teeth, "workers": workers, "tol": tol, "cutoff_hz": cutoff_hz})
+        {"teeth": teeth, "workers": workers, "tol": tol, "cutoff_hz": cutoff_hz,
+         "integrator": integrator, "substeps": substeps})
 
 
 def progress_bar(stream=None):

@@ -178,6 +178,22 @@ class BagWriter:
             storage.bio.flush()  # the file header reaches the disk now, not with chunk 1
         self._chunk_started = _time.monotonic()
 
+    def add_topic(self, topic: str, msgtype: str, qos: Any = None) -> None:
+        """Declare another topic on an open bag (a recorder discovering topics as they appear);
+        its schema and channel records go into the current chunk. A topic declared twice with
+        the same type is ignored; with another type, TypeError."""
+        if self._writer is None:
+            raise ValueError(f"bag {self.path} is closed")
+        msgtype = _msgtype(msgtype)
+        if topic in self._conns:
+            if self.msgtypes[topic] != msgtype:
+                raise TypeError(f"topic {topic!r} carries {self.msgtypes[topic]}, not {msgtype}")
+            return
+        self._conns[topic] = self._writer.add_connection(
+            topic, msgtype, typestore=self.typestore, offered_qos_profiles=_qos_list(qos))
+        self.msgtypes[topic] = msgtype
+        self.counts[topic] = 0
+
     # -- writing -------------------------------------------------------------------------------
     @property
     def closed(self) -> bool:

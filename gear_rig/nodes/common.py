@@ -14,11 +14,13 @@ from typing import Callable
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 NAMESPACE = "/gear_rig"
 BLOCK_DEPTH = 200
 DEPTH = 1000
+IMU_DEPTH = 5000      # accel/<sensor>: ~5 s at 1 kHz, rides out a starved recorder
 
 
 def reliable_qos(depth: int = DEPTH) -> QoSProfile:
@@ -36,8 +38,12 @@ def latched_qos() -> QoSProfile:
 
 def declare(node, name: str, default, description: str, lo=None, hi=None, step=None,
             read_only: bool = False):
-    """Declare a parameter with a descriptor (and a range for numbers); return its value."""
+    """Declare a parameter with a descriptor (and a range for numbers); return its value.
+    An integer given for a float parameter (``-p real_time_factor:=2``) is taken as a float."""
     d = ParameterDescriptor(description=description, read_only=read_only)
+    over = getattr(node, "_parameter_overrides", {}).get(name)
+    if isinstance(default, float) and over is not None and over.type_ == Parameter.Type.INTEGER:
+        node._parameter_overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(over.value))
     if lo is not None or hi is not None:
         if isinstance(default, bool):
             pass

@@ -1,0 +1,214 @@
+"""FRF node: the analyser of the roving-hammer modal test (paper §3.1.1, Table 1).
+
+Subscribes ``rig/info`` (sample rate, sensors, preset: the model to compare with),
+``hammer/impact`` (which point is hit from when on), ``daq/blocks`` (force + accelerometer
+channels, :class:`gear_rig.core.impact.ImpactSession`) and ``hammer/progress``; when the plan is
+done and the last record is in, identifies the modes (sdypy-EMA), compares them with the model
+(:func:`gear_rig.core.impact.report`), publishes the JSON report on ``frf/result`` (latched) and,
+with ``output_dir`` set, writes ``modal_test.uff`` (UFF58), ``modal_test.json`` and ``.csv``.
+
+    python -m gear_rig.nodes.frf --ros-args --params-file config/frf.yaml
+"""
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import String
+
+from gear_rig.core import config as config_mod
+from gear_rig.core import impact
+from gear_rig.core import model as model_mod
+from gear_rig.core import rig as rig_mod
+from gear_rig.core.errors import GearRigError
+from gear_rig.io import blocks as io_blocks
+from gear_rig.io import export
+
+from . import common
+
+
+class Frf(Node):
+    """See the module docstring."""
+
+    def __init__(self, **kw):
+        super().__init__("frf", namespace=kw.pop("namespace", common.NAMESPACE), **kw)
+        d = lambda *a, **k: common.declare(self, *a, **k)  # noqa: E731
+        self.settings = impact.SessionSettings(
+            level=d("trigger_level", 10.0, "trigger: upward crossing of the force (N)", 1e-6, 1e6),
+            pretrigger=d("pretrigger", 0.005, "kept before the trigger (s)", 1e-5, 10.0),
+            record=d("record_length", 0.5, "record per hit (s); < hit interval - pretrigger",
+                     1e-3, 100.0),
+            force_window=d("force_window", 2e-3, "force window after the trigger (s)", 1e-5,
+                           10.0),
+            exp_r=d("exponential_window_end", 0.01, "exponential window's final value (1: none)",
+                    1e-6, 1.0),
+            force_full_scale=d("force_full_scale", 2000.0, "force channel full scale (N)",
+                               1e-3, 1e7),
+            response_full_scale=d("response_full_scale", 4900.0,
+                                  "accelerometer full scale (channel unit)", 1e-6, 1e9),
+            double_fraction=d("double_hit_fraction", 0.1, "double hit: second run above this "
+                              "fraction of the peak", 1e-3, 0.99))
+        self.fmin = d("fmin", 20.0, "identification band low end (Hz)", 0.0, 1e5)
+        self.fmax = d("fmax", 1000.0, "identification band high end (Hz)", 1.0, 1e5)
+        self.tol = d("tolerance", 0.01, "frequency match tolerance (relative)", 1e-6, 1.0)
+        self.threshold = d("excitation_threshold", 0.01, "a model mode counts as excited above "
+                           "this x the band's largest modal accelerance", 0.0, 1.0)
+        self.order = d("pol_order", 30, "LSCF highest polynomial order", 4, 200)
+        self.channels = [c for c in d("channels", [""], "response channels; [''] = "
+                                      "acc.<sensor>.<axis> of rig/info") if c]
+        self.alpha = d("damping_alpha", -1.0, "model Rayleigh alpha (1/s); < 0: preset/default",
+                       -1.0, 1e9)
+        self.beta = d("damping_beta", -1.0, "model Rayleigh beta (s); < 0: preset/default",
+                      -1.0, 1.0)
+        self.grace = d("finish_grace", 1.0, "after the plan is done, wait up to this for the "
+                       "last hit's record (s; a hit applied late)", 0.0, 3600.0)
+        self.out_dir = d("output_dir", "", "directory for UFF58 / JSON / CSV ('' = none)")
+        rq = common.reliable_qos()
+        self.pub = self.create_publisher(String, "frf/result", common.latched_qos())
+        self.create_subscription(String, "rig/info", self._on_info, common.latched_qos())
+        self.create_subscription(WrenchStamped, "hammer/impact", self._on_impact, rq)
+        self.create_subscription(String, "hammer/progress", self._on_progress, rq)
+        self.create_subscription(PointCloud2, "daq/blocks", self._on_block,
+                                 common.reliable_qos(common.BLOCK_DEPTH))
+        self.pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", rq)
+        self.create_timer(1.0, self._diagnostics)
+        self.key = self.model = self.session = None
+        self.sensor_nodes: list = []
+        self.direction = impact.DEFAULT_DIRECTION
+        self.finish_at = None
+        self.last_mark = -math.inf
+        self.nodes: dict = {}                 # point name -> node (check_hit's cache)
+
+    # -- inputs ------------------------------------------------------------------------------
+    def _on_info(self, msg: String) -> None:
+        try:
+            info = json.loads(msg.data)
+            fs = float(info["sample_rate_hz"])
+            sensors = dict(info["sensors"])
+            key = (str(info["preset"]), str(info.get("model", "elastic")), fs,
+                   json.dumps(sensors, sort_keys=True))
+        except (ValueError, TypeError, KeyError) as exc:
+            common.reject(self, "rig/info.data", msg.data[:80],
+                          f"JSON with preset, sample_rate_hz, sensors ({exc})")
+            return
+        if key == self.key:
+            return                          # the same rig again (restarted): keep the averages
+        try:
+            self.model = model_mod.build(config_mod.load(key[0]), key[1])
+            ch = self.channels or [f"acc.{n}.{a}" for n, s in sensors.items()
+                                   for a in s.get("axes", "xyz")]
+            self.session = impact.ImpactSession(fs, ch, self.settings)
+        except GearRigError as exc:
+            common.reject(self, "rig/info / frf parameters", key[:3], str(exc))
+            return
+        self.key, self.finish_at, self.nodes = key, None, {}
+        self.sensor_nodes = [int(s["node"]) for s in sensors.values() if "node" in s]
+        self.get_logger().info(f"analysing {len(ch)} channels at {fs:g} Hz: {', '.join(ch)}")
+
+    def _on_impact(self, msg: WrenchStamped) -> None:
+        if self.session is None:
+            common.reject(self, "hammer/impact", msg.header.frame_id, "hits after rig/info")
+            return
+        f, st = msg.wrench.force, msg.header.stamp
+        try:                                  # the simulator's own checks
+            rig_mod.check_hit(self.model, msg.header.frame_id, (f.x, f.y, f.z),
+                              msg.wrench.torque.x, st.sec + st.nanosec * 1e-9, self.nodes)
+        except rig_mod.Rejected as exc:
+            common.reject(self, exc.field, exc.value, exc.allowed)
+            return
+        if self.finish_at == math.inf:       # a new run after a finished one: start afresh
+            self.session = impact.ImpactSession(self.session.fs, self.session.channels,
+                                                self.settings)
+            self.finish_at = None
+        st = st.sec + st.nanosec * 1e-9
+        self.session.set_point(msg.header.frame_id, st if st > 0 else None)
+        self.last_mark = max(st, self.session.time) if st > 0 else self.session.time
+        n = math.sqrt(f.x * f.x + f.y * f.y + f.z * f.z)
+        self.direction = (f.x / n, f.y / n, f.z / n)
+
+    def _on_progress(self, msg: String) -> None:
+        try:
+            p = json.loads(msg.data)
+            done = bool(p["done"])
+        except (ValueError, TypeError, KeyError) as exc:
+            common.reject(self, "hammer/progress.data", msg.data[:80],
+                          f"JSON with 'done' ({exc})")
+            return
+        if done and self.session is not None and self.finish_at != math.inf:
+            s = self.settings
+            self.finish_at = max(self.last_mark, float(p.get("time") or 0.0)) + s.record + \
+                2 * s.pretrigger
+
+    def _on_block(self, msg: PointCloud2) -> None:
+        if self.session is None:
+            return
+        try:
+            b = io_blocks.from_msg(msg)
+            events = self.session.feed_columns({"sample_index": b.sample_index, **b.channels})
+        except (GearRigError, ValueError, KeyError, TypeError) as exc:
+            common.reject(self, "daq/blocks", f"{msg.width} samples", f"a DAQ table with "
+                          f"hammer_force and {', '.join(self.session.channels)} ({exc})")
+            return
+        for e in events:
+            if not e.accepted:
+                self.get_logger().warning(f"hit at t = {e.time:.4f} s on {e.point} rejected: "
+                                          f"{e.reason}")
+        t = self.session.time
+        if self.finish_at is not None and t >= self.finish_at and (
+                t >= self.finish_at + self.grace or (self.session.events and
+                self.session.events[-1].time >= self.last_mark - self.settings.pretrigger)):
+            self._finish()
+
+    def _diagnostics(self) -> None:
+        ev = self.session.events if self.session else []
+        state = "waiting for rig/info" if self.session is None else "done" if \
+            self.finish_at == math.inf else "averaging"
+        values = {"points": len(self.session.estimators) if self.session else 0,
+                  "hits_accepted": sum(e.accepted for e in ev),
+                  "hits_rejected": sum(not e.accepted for e in ev)}
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [DiagnosticStatus(level=DiagnosticStatus.OK, name="gear_rig/frf",
+                                       message=state, hardware_id="gear_rig",
+                                       values=[KeyValue(key=k, value=str(v))
+                                               for k, v in values.items()])]
+        self.pub_diag.publish(arr)
+
+    # -- result ------------------------------------------------------------------------------
+    def _finish(self) -> None:
+        self.finish_at = math.inf
+        t = time.monotonic()
+        s = self.session
+        try:
+            names, fit = impact.identify(s.results(), self.fmin, self.fmax, self.order)
+            damping = None if self.alpha < 0 and self.beta < 0 else \
+                (max(self.alpha, 0.0), max(self.beta, 0.0))
+            ref = impact.model_reference(self.model, names, self.sensor_nodes, self.direction,
+                                         damping, self.fmin, self.fmax, self.threshold)
+            rep = impact.report(ref, fit, impact.point_shapes(fit), names, s, self.tol)
+        except GearRigError as exc:
+            rep = {"error": str(exc), "hits": s.summary()}
+            self.get_logger().error(f"identification failed: {exc}")
+        rep["analysis_s"] = time.monotonic() - t
+        if self.out_dir and "error" not in rep:
+            d = Path(self.out_dir)
+            export.write_uff58(d / "modal_test.uff", s.results(), s.channels)
+            rep["files"] = [str(p) for p in (d / "modal_test.uff",
+                                             *export.write_report(d, rep))]
+        self.pub.publish(String(data=export.report_json(rep)))
+        ok = rep.get("all_excited_matched")
+        self.get_logger().info(f"frf/result published: all excited modes matched = {ok}")
+
+
+def main(args=None) -> int:
+    return common.run(Frf, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

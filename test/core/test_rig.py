@@ -1,0 +1,218 @@
+"""gear_rig.core.rig: sensor model, pacing, command checks, scenarios (no ROS)."""
+import math
+
+import numpy as np
+import pytest
+
+from gear_rig.core import config, model, rig
+from gear_rig.core.errors import ConfigError
+
+FS = 51200.0
+
+
+def test_rig_imports_without_ros():
+    import subprocess
+    import sys
+    code = ("import sys\n"
+            "class B:\n"
+            "    def find_spec(self, name, path=None, target=None):\n"
+            "        if name.split('.')[0] in ('rclpy', 'sensor_msgs', 'gear_rig.io'):\n"
+            "            raise ImportError(name)\n"
+            "sys.meta_path.insert(0, B())\n"
+            "from gear_rig.core import rig\n"
+            "assert rig.Pacer(0.01).period_s == 0.01\n"
+            "assert not any(k.startswith(('rclpy', 'gear_rig.io')) for k in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr
+
+
+# -- accelerometer model ---------------------------------------------------------------------
+def test_sensitivity_and_axes():
+    acc = np.arange(30.0).reshape(10, 3)
+    a = rig.Accelerometer(rig.SensorSpec("s", "pinion.start", axes="zx", sensitivity=0.01), FS)
+    out = a(acc)
+    assert a.unit == "V" and out.shape == (10, 2)
+    np.testing.assert_allclose(out, 0.01 * acc[:, [2, 0]])
+    np.testing.assert_allclose(a.to_si(out), acc[:, [2, 0]])
+    u = rig.Accelerometer(rig.SensorSpec("u", "pinion.start"), FS)
+    assert u.unit == "m/s^2"
+    np.testing.assert_array_equal(u(acc), acc)
+
+
+def test_noise_seeded_reproducible_and_scaled():
+    spec = rig.SensorSpec("s", "pinion.start", noise_density=1e-3)
+    z = np.zeros((20000, 3))
+    a1, a2, a3 = (rig.Accelerometer(spec, FS, seed=s) for s in (7, 7, 8))
+    n1, n2, n3 = a1(z), a2(z), a3(z)
+    np.testing.assert_array_equal(n1, n2)
+    assert not np.allclose(n1, n3)
+    expected = 1e-3 * math.sqrt(FS / 2)              # density x sqrt(bandwidth)
+    assert abs(n1.std() / expected - 1) < 0.03
+    assert abs(n1.mean()) < 5 * expected / math.sqrt(n1.size)
+
+
+def test_bandwidth_attenuates_and_carries_state():
+    spec = rig.SensorSpec("s", "pinion.start", axes="y", bandwidth_hz=1000.0)
+    t = np.arange(8192) / FS
+
+    def gain(f):
+        x = np.zeros((len(t), 3))
+        x[:, 1] = np.sin(2 * np.pi * f * t)
+        y = rig.Accelerometer(spec, FS)(x)[4096:, 0]
+        return y.std() / x[4096:, 1].std()
+    assert abs(gain(100.0) - 1) < 0.01
+    assert 0.6 < gain(1000.0) < 0.8                   # -3 dB at the bandwidth
+    assert gain(5000.0) < 0.05                         # 2nd order: -28 dB at 5 x
+    x = np.random.default_rng(0).standard_normal((1000, 3))
+    whole = rig.Accelerometer(spec, FS)(x)
+    a = rig.Accelerometer(spec, FS)
+    np.testing.assert_allclose(np.vstack([a(x[:313]), a(x[313:])]), whole, rtol=1e-12)
+
+
+def test_downsampler_phase_across_blocks():
+    x = np.random.default_rng(1).standard_normal((1000, 3))
+    d1 = rig.Downsampler(50, FS)
+    p, v = d1(x)
+    np.testing.assert_array_equal(p, np.arange(0, 1000, 50))
+    d2 = rig.Downsampler(50, FS)
+    parts = [d2(x[i:i + 512]) for i in (0, 512)]
+    pos = np.concatenate([parts[0][0], parts[1][0] + 512])
+    np.testing.assert_array_equal(pos, p)
+    np.testing.assert_allclose(np.vstack([parts[0][1], parts[1][1]]), v, rtol=1e-12)
+    # anti-alias: a tone above the output Nyquist (512 Hz) is suppressed
+    t = np.arange(51200) / FS
+    tone = np.sin(2 * np.pi * 3000.0 * t)[:, None]
+    assert rig.Downsampler(50, FS)(tone)[1][100:].std() < 0.01
+
+
+def test_sensor_spec_rejections_name_the_field():
+    for spec, fld in [(rig.SensorSpec("s", "p", axes="xq"), "sensor.s.axes"),
+                      (rig.SensorSpec("s", "p", axes="xx"), "sensor.s.axes"),
+                      (rig.SensorSpec("s", "p", noise_density=-1.0), "sensor.s.noise_density"),
+                      (rig.SensorSpec("s", "p", bandwidth_hz=30e3), "sensor.s.bandwidth_hz"),
+                      (rig.SensorSpec("s.t", "p"), "sensors")]:
+        with pytest.raises(rig.Rejected) as e:
+            spec.check(FS)
+        assert e.value.field == fld and fld in str(e.value)
+
+
+# -- pacing ----------------------------------------------------------------------------------
+def test_pacer_real_time():
+    p = rig.Pacer(0.01, 1.0, max_lag_s=0.5)
+    assert p.due(100.0) == 0
+    assert p.due(100.0099) == 0 and p.due(100.0301) == 3
+    p.done(100.031)
+    assert p.lag_s == pytest.approx(0.021) and p.overruns == 1   # block 1 due at 100.01
+    p.done(100.031, 2)
+    assert p.lag_s == pytest.approx(0.001) and p.overruns == 1
+    assert p.due(100.031) == 0 and p.due(100.045) == 1
+    p.done(100.0405)
+    assert p.lag_s == pytest.approx(0.0005) and p.dropped_blocks == 0
+    assert p.lag_max_s == pytest.approx(0.021)
+    assert p.lag_mean_s == pytest.approx((0.021 + 2 * 0.001 + 0.0005) / 4)
+    assert p.window() == pytest.approx(0.021) and p.window() == 0.0
+    # far behind: the anchor slips by whole blocks, counted as dropped
+    p.done(101.2)
+    assert p.dropped_blocks == 115 and p.overruns == 2
+    assert p.due(101.2) == 0 and p.due(101.215) == 1
+    assert p.stats()["blocks"] == 5
+
+
+def test_pacer_half_speed_and_unpaced():
+    p = rig.Pacer(0.01, 0.5)
+    p.start(0.0)
+    assert p.period_s == 0.02 and p.due(0.05) == 2
+    q = rig.Pacer(0.01, 0.0)
+    q.start(0.0)
+    assert q.due(0.0) == 1
+    for k in range(10):
+        q.done(0.001 * (k + 1))
+    assert q.lag_max_s == 0.0 and q.overruns == 0
+    assert q.achieved_rtf() == pytest.approx(0.1 / 0.01)
+    with pytest.raises(rig.Rejected, match="real_time_factor"):
+        rig.Pacer(0.01, -1.0)
+
+
+# -- commands --------------------------------------------------------------------------------
+def test_speed_and_torque_checks():
+    assert rig.check_speed(500) == 500.0
+    for bad in (float("nan"), -1.0, 1600.0, "x", None):
+        with pytest.raises(rig.Rejected) as e:
+            rig.check_speed(bad)
+        assert e.value.field == "command/speed.data" and "rad/s" in e.value.allowed \
+            or "finite" in e.value.allowed
+    assert rig.check_torque(-200.0) == -200.0
+    for bad in (float("inf"), 6000.0, -6000.0):
+        with pytest.raises(rig.Rejected, match=r"command/torque\.data"):
+            rig.check_torque(bad)
+
+
+@pytest.fixture(scope="module")
+def modal_model():
+    return model.build(config.load(rig.preset_path("modal_test.yaml")), "elastic")
+
+
+def test_hit_checks(modal_model):
+    cache = {}
+    h = rig.check_hit(modal_model, "pinion.web@0.15,30", (0.0, 0.0, -50.0), 0.0, 0.0, cache)
+    assert h.peak == 50.0 and h.duration == rig.DEFAULT_CONTACT_S
+    assert h.direction == (0.0, 0.0, -1.0) and cache["pinion.web@0.15,30"] == h.node
+    cases = [("pinion.web@9,0", (0, 0, 1), 0, "hammer/impact.header.frame_id"),
+             ("nowhere", (0, 0, 1), 0, "hammer/impact.header.frame_id"),
+             ("pinion.start", (0, float("nan"), 1), 0, "hammer/impact.wrench.force.y"),
+             ("pinion.start", (0, 0, 0), 0, "hammer/impact.wrench.force"),
+             ("pinion.start", (0, 0, 2e5), 0, "hammer/impact.wrench.force"),
+             ("pinion.start", (0, 0, 1), 1e-6, "hammer/impact.wrench.torque.x"),
+             ("pinion.start", (0, 0, 1), 0.01, "hammer/impact.wrench.torque.x"),
+             ("pinion.start", (0, 0, 1), -1e-4, "hammer/impact.wrench.torque.x")]
+    for point, force, contact, fld in cases:
+        with pytest.raises(rig.Rejected) as e:
+            rig.check_hit(modal_model, point, force, contact)
+        assert e.value.field == fld, (point, force, contact, e.value)
+        assert fld in str(e.value)
+
+
+# -- scenarios -------------------------------------------------------------------------------
+def test_scenarios_load():
+    assert set(rig.SCENARIOS) == {"modal-test", "running"}
+    run = rig.scenario("running")
+    cfg = config.load(rig.preset_path(run.preset))
+    assert cfg.name == "instance1" and run.speed == 500.0 and run.power == 5e4
+    assert [s.point for s in run.sensors] == ["pinion.start"]
+    mt = rig.scenario("modal-test")
+    assert config.load(rig.preset_path(mt.preset)).operating.speed == 0.0
+    assert {s.name for s in mt.sensors} == {"web", "shaft"} and mt.block_size == 512
+    with pytest.raises(ConfigError, match="scenario"):
+        rig.scenario("flying")
+    with pytest.raises(ConfigError, match="preset"):
+        rig.preset_path("nope.yaml")
+
+
+def test_rig_steps_running_rgm():
+    r = rig.Rig("running", "rgm", imu_decimation=50)
+    info = r.info()
+    assert info["sensors"]["input_bearing"]["node"] == 0
+    assert info["torque_n_m"] == pytest.approx(100.0)
+    assert {"dte", "hammer_force", "speed", "gear_speed", "gear_angle",
+            "acc.input_bearing.x"} <= set(info["channels"])
+    a, b = r.step(512), r.step(512)
+    assert list(a.columns) == info["channels"][2:]
+    np.testing.assert_array_equal(np.concatenate([a.sample_index, b.sample_index]),
+                                  np.arange(1, 1025))
+    np.testing.assert_allclose(b.columns["gear_speed"], -b.columns["speed"])
+    pos = np.concatenate([a.imu["input_bearing"][0], b.imu["input_bearing"][0] + 512])
+    np.testing.assert_array_equal(pos, np.arange(0, 1024, 50))
+    assert b.joints["pinion"][1] == 500.0 and b.joints["gear"][1] == -500.0
+    assert b.joints["pinion"][2] == pytest.approx(100.0)
+    assert np.abs(b.columns["hammer_force"]).max() == 0.0
+    r.hit("pinion.end", (0.0, 80.0, 0.0), 2e-4)
+    c = r.step(512)
+    assert 70.0 < c.columns["hammer_force"].max() <= 80.5
+    with pytest.raises(rig.Rejected, match="frame_id"):
+        r.hit("pinion.web@0.1,0", (0, 1, 0))          # the rigid gear model has no web
+    r.set_speed(600.0)
+    assert r.step(16).columns["speed"][-1] == 600.0
+    with pytest.raises(rig.Rejected, match="command/speed.data"):
+        r.set_speed(-5.0)
+    assert r.stepper.speed == 600.0

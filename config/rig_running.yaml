@@ -25,3 +25,4 @@
     chunk_size: 65536
     flush_interval_s: 0.5
     depth: 1000
+    discovery_period_s: 0.1      # subscribe to the simulator's topics soon after they appear

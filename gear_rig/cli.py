@@ -97,6 +97,7 @@ def parser() -> argparse.ArgumentParser:
     k.add_argument("--plot", metavar="FILE", help="draw k_m over the periods (PNG)")
     k.set_defaults(func=_cmd_mesh_stiffness)
     _add_sweep_commands(sub)
+    _add_rig_commands(sub)
     return p
 
 
@@ -300,6 +301,29 @@ def _add_sweep_commands(sub) -> None:
                         "pinion.web.thickness+gear.web.thickness=0.01,0.02,0.03,0.04")
     _sweep_args(t)
     t.set_defaults(func=_cmd_study)
+
+
+def _add_rig_commands(sub) -> None:
+    from . import launch
+    r = sub.add_parser("rig", help="run the whole rig (all nodes), record a bag, summarise")
+    launch.add_arguments(r)
+    r.set_defaults(func=lambda a: launch.run(a))
+    b = sub.add_parser("bag", help="recorded bags")
+    bsub = b.add_subparsers(dest="bag_command", required=True, parser_class=_Parser)
+    c = bsub.add_parser("check", help="offline checks of a recorded bag")
+    c.add_argument("bag", metavar="DIR", help="rosbag2 directory (metadata.yaml + .mcap)")
+    c.add_argument("--json", action="store_true", help="print one JSON object (ok, figures)")
+    c.set_defaults(func=_cmd_bag_check)
+
+
+def _cmd_bag_check(args) -> int:
+    from .io import check
+    report = check.check_bag(args.bag)
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(check.format_report(report))
+    return 0 if report["ok"] else 1
 
 
 def main(argv: list[str] | None = None) -> int:

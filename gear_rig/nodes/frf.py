@@ -165,10 +165,10 @@ class Frf(Node):
                 self.session.events[-1].time >= self.last_mark - self.settings.pretrigger)):
             self._finish()
 
-    def _diagnostics(self) -> None:
+    def _diagnostics(self, state: str | None = None) -> None:
         ev = self.session.events if self.session else []
-        state = "waiting for rig/info" if self.session is None else "done" if \
-            self.finish_at == math.inf else "averaging"
+        state = state or ("waiting for rig/info" if self.session is None else "done" if
+                          self.finish_at == math.inf else "averaging")
         values = {"points": len(self.session.estimators) if self.session else 0,
                   "hits_accepted": sum(e.accepted for e in ev),
                   "hits_rejected": sum(not e.accepted for e in ev)}
@@ -183,7 +183,8 @@ class Frf(Node):
     # -- result ------------------------------------------------------------------------------
     def _finish(self) -> None:
         self.finish_at = math.inf
-        t = time.monotonic()
+        self._diagnostics("analysing")        # the stream is no longer needed (gear-rig rig
+        t = time.monotonic()                  # stops the simulator on this)
         s = self.session
         try:
             names, fit = impact.identify(s.results(), self.fmin, self.fmax, self.order)
@@ -196,9 +197,18 @@ class Frf(Node):
             rep = {"error": str(exc), "hits": s.summary()}
             self.get_logger().error(f"identification failed: {exc}")
         rep["analysis_s"] = time.monotonic() - t
+        rep["analysis"] = {                   # what an offline re-analysis needs (bag check)
+            "sample_rate_hz": s.fs, "channels": list(s.channels), "fmin": self.fmin,
+            "fmax": self.fmax, "pol_order": self.order, "tolerance": self.tol,
+            "excitation_threshold": self.threshold, "damping_alpha": self.alpha,
+            "damping_beta": self.beta, "direction": list(self.direction),
+            "sensor_nodes": list(self.sensor_nodes), "preset": self.key[0],
+            "model": self.key[1], "settings": vars(s.s)}
         if self.out_dir and "error" not in rep:
             d = Path(self.out_dir)
+            t = time.monotonic()
             export.write_uff58(d / "modal_test.uff", s.results(), s.channels)
+            rep["export_s"] = time.monotonic() - t   # ASCII UFF58 of every FRF: seconds
             rep["files"] = [str(p) for p in (d / "modal_test.uff",
                                              *export.write_report(d, rep))]
         self.pub.publish(String(data=export.report_json(rep)))

@@ -236,3 +236,46 @@ def mesh_stiffness_cycle(pair: GearPair, n: int = 1001, *, k_mean: float | None 
     else:
         p2p = float(k.max() - k.min())
     return MeshStiffnessResult(phase=phase, k=k, mean=km, peak_to_peak=p2p)
+
+
+# --------------------------------------------------------------------------------------------
+# per-tooth-pair contact lines (faults)
+# --------------------------------------------------------------------------------------------
+def tooth_pair_contacts(phase, eps_alpha: float, eps_beta: float):
+    """The contact lines of the individual tooth pairs at mesh phases ``phase`` (cycles, not
+    reduced mod 1): ``(pair, c, w_lo, w_hi)``, each of shape ``phase.shape + (n_lines,)``.
+
+    ``pair`` (int) labels the tooth pair by the integer phase at which it entered the plane of
+    action (pair ``n`` enters at ``phase = n``; pinion tooth ``n mod z_p``, gear tooth
+    ``n mod z_g`` with the labels of :mod:`gear_rig.core.faults`); ``c = phase - n`` its
+    transverse position (pitches) and ``[w_lo, w_hi]`` the axial span (pitches, ``0..eps_b``)
+    of its line inside the plane, point ``w`` sitting at profile position ``c - w`` in
+    ``[0, eps_a]``.  Its length share is ``(w_hi - w_lo) / eps_b`` face widths (spur,
+    ``eps_b = 0``: ``w_lo = w_hi = 0`` and the share is 1 for ``0 <= c < eps_a``, see
+    :func:`tooth_pair_shares`).  The shares sum to :func:`contact_length_ratio` ``* eps_a``."""
+    _check_ratios(eps_alpha, eps_beta)
+    ph = np.asarray(phase, dtype=float)
+    n0 = np.floor(ph)
+    tau = ph - n0
+    n_lines = int(math.ceil(eps_alpha + eps_beta)) + 1
+    k = np.arange(n_lines)
+    c = tau[..., None] + k
+    pair = (n0[..., None] - k).astype(np.int64)
+    if eps_beta > 1e-12:
+        w_lo = np.maximum(c - eps_alpha, 0.0)
+        w_hi = np.maximum(np.minimum(c, eps_beta), w_lo)
+    else:
+        w_lo = np.zeros_like(c)
+        w_hi = np.zeros_like(c)
+    return pair, c, w_lo, w_hi
+
+
+def tooth_pair_shares(phase, eps_alpha: float, eps_beta: float):
+    """``(pair, share)``: each tooth pair's contact-line length in face widths (see
+    :func:`tooth_pair_contacts`); ``share.sum(-1) / eps_a == contact_length_ratio``."""
+    pair, c, w_lo, w_hi = tooth_pair_contacts(phase, eps_alpha, eps_beta)
+    if eps_beta > 1e-12:
+        share = (w_hi - w_lo) / eps_beta
+    else:
+        share = ((c >= 0.0) & (c < eps_alpha)).astype(float)
+    return pair, share

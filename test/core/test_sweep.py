@@ -90,3 +90,17 @@ def test_bad_input_is_named(cfg, preset):
         sweep.parse_vary("pinion.web.thickness")
     assert sweep.parse_vary("a.b+c.d=1,2.5")[0] == ["a.b", "c.d"]
     assert json.dumps(sweep.parse_vary("a=0.01,0.02")[1]) == "[0.01, 0.02]"
+
+
+def test_dem_and_rgm_dynamics_agree_at_the_papers_speeds(preset):
+    """§3.1.2, Figs. 9-10: 50 kW at 50, 500 and 1000 rad/s, web 10 mm; the degenerated elastic
+    model (E = 2.1e18) and the RGM give the same steady DTE RMS within 5 % (measured: < 0.01 %,
+    bench/bench_response_check.py) and the same mean DTE."""
+    cfg = config.load(preset("response_check"))
+    st = {k: sweep._make_stepper(cfg, k, 51200.0, 25e3, None)[1] for k in ("dem", "rgm")}
+    for w in (50.0, 500.0, 1000.0):
+        f_m = 70 * w / (2 * math.pi)
+        r = {k: sweep.steady_point(s, f_m, 5e4 / w, 70, 0) for k, s in st.items()}
+        assert r["dem"]["converged"] and r["rgm"]["converged"]
+        assert abs(r["dem"]["dte_rms"] / r["rgm"]["dte_rms"] - 1) < 0.05, (w, r)
+        assert abs(r["dem"]["dte_mean"] / r["rgm"]["dte_mean"] - 1) < 0.01

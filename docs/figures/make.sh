@@ -1,0 +1,15 @@
+#!/bin/sh
+# Regenerates the figures and tables of docs/dynamics.md (about 10 minutes on 2 cores).
+set -e
+cd "$(dirname "$0")/../.."
+G=${GEAR_RIG:-gear-rig}
+H=100:10000:200
+$G sweep config/instance1.yaml --model elastic,rgm --mesh-hz $H \
+    --plot docs/figures/instance1.png --out docs/figures/instance1.csv
+$G sweep config/instance2.yaml --model elastic,rgm --mesh-hz $H \
+    --plot docs/figures/instance2.png --out docs/figures/instance2.csv
+$G study config/instance1.yaml --set mesh.helix_angle_deg=18 \
+    --vary pinion.web.thickness+gear.web.thickness=0.01,0.02,0.03,0.04 --mesh-hz $H \
+    --plot docs/figures/web_thickness.png --out docs/figures/web_thickness.csv
+$G study config/instance1.yaml --vary mesh.helix_angle_deg=12,18,24,30 --mesh-hz $H \
+    --plot docs/figures/helix_angle.png --out docs/figures/helix_angle.csv

@@ -52,6 +52,7 @@ DEFAULT_CUTOFF_HZ = 25e3      # below the 25.6 kHz Nyquist of 51.2 kHz (bench_st
 DEFAULT_RATE = 51200.0
 RESIDUAL_SHIFT = -(TWO_PI * 100.0) ** 2      # rad^2/s^2, regularises the free body's K
 CHUNK = 4096                                   # internal steps per kernel call
+OUT_DTYPE = np.float64       # float32 was 5 % faster but broke the 1e-9 closed-form checks
 FLUSH = 1e-200                                 # states below this are set to 0 per chunk
 
 
@@ -210,26 +211,33 @@ def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, f
     load ``F = kappa s / (1 + kappa c_r)``.  Contact loss (``sgn`` = +1 or -1, the loaded
     flank's sign of F; 0: linear mesh): ``F_i = kappa_i max(sgn delta_i, 0) sgn``, the 2x2
     complementarity solved exactly by trying the active sets (both, stage 1, stage 2, none).
-    Table rows are interpolated linearly in the body angle; a dot product with a lerped row is
-    the lerp of the two rows' dot products (no temporaries).
+    Short single-purpose loops over zero-based views, so that they vectorise.
 
-    ``ecoef`` (12, nc): real and imaginary parts of E, KE, E_1, E_2, W_1, W_2.  ``tabs`` (5, N+1,
-    2 nc): the products ``c E_1``, ``c E_2``, ``W_1 b``, ``W_2 b`` and ``c`` of the contact
-    point's input ``b`` and output ``c`` vectors over the body angle (real parts, then
-    imaginary).  ``rtabs`` (5, N+1, nr): for the real block, ``E_i^T c``, ``W_i b`` and ``c``.
-    ``stabs`` (bodies, N+1, 8): ``s_1, s_2, s_end`` constants, ``G_11, G_12, G_21`` (at stage
-    1), ``G_22`` (at stage 2), residual compliance (end).  ``idx``/``frac`` (bodies, n, 3):
-    table rows of stage 1, stage 2, end.  ``CT``/``CRT``: the ``c`` tables (hammer steps)."""
+    ``ecoef`` (12, nc): real and imaginary parts of E, KE, E_1, E_2, W_1, W_2.  ``tabs`` (2, N+1,
+    2 nc): the input ``b`` and output ``c`` vectors of the contact point over the body angle
+    (real parts, then imaginary).  ``rtabs`` (5, N+1, nr): for the real block, ``E_i^T c``,
+    ``W_i b`` and ``c``.  ``stabs`` (bodies, N+1, 8): ``s_1, s_2, s_end`` constants, ``G_11,
+    G_12, G_21`` (at stage 1), ``G_22`` (at stage 2), residual compliance (end).  ``idx``/
+    ``frac`` (bodies, n, 3): table rows of stage 1, stage 2, end.  ``CT``/``CRT``: the ``c``
+    tables (hammer steps only)."""
     nb = coff.shape[0] - 1
     nc = x.shape[0] // 2
     nr = w.shape[0]
     xe = np.empty(2 * nc)
+    c1 = np.empty(2 * nc)
+    c2 = np.empty(2 * nc)
+    b1 = np.empty(2 * nc)
+    b2 = np.empty(2 * nc)
     we = np.empty(nr)
     q1 = np.empty(nr)
     q2 = np.empty(nr)
     xr, xi = x[:nc], x[nc:]
     xer, xei = xe[:nc], xe[nc:]
+    c1r, c1i, c2r, c2i = c1[:nc], c1[nc:], c2[:nc], c2[nc:]
+    b1r, b1i, b2r, b2i = b1[:nc], b1[nc:], b2[:nc], b2[nc:]
     Er, Ei, Kr, Ki = ecoef[0], ecoef[1], ecoef[2], ecoef[3]
+    E1r, E1i, E2r, E2i = ecoef[4], ecoef[5], ecoef[6], ecoef[7]
+    W1r, W1i, W2r, W2i = ecoef[8], ecoef[9], ecoef[10], ecoef[11]
     p = 0
     n_ext = ext_step.shape[0]
     Fe = 0.0
@@ -267,18 +275,22 @@ def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, f
                 f1 = frac[b, k, 0]
                 i2 = idx[b, k, 1]
                 f2 = frac[b, k, 1]
-                A0, A1, B0, B1 = tabs[0, i1], tabs[0, i1 + 1], tabs[1, i2], tabs[1, i2 + 1]
-                a0 = 0.0
-                a1 = 0.0
-                d0 = 0.0
-                d1 = 0.0
-                for j in range(coff[b], coff[b + 1]):
-                    a0 += A0[j] * xr[j] - A0[nc + j] * xi[j]
-                    a1 += A1[j] * xr[j] - A1[nc + j] * xi[j]
-                    d0 += B0[j] * xr[j] - B0[nc + j] * xi[j]
-                    d1 += B1[j] * xr[j] - B1[nc + j] * xi[j]
-                s1 += a0 + f1 * (a1 - a0)
-                s2 += d0 + f2 * (d1 - d0)
+                L = coff[b + 1] - coff[b]
+                for o in range(0, 2 * nc, max(nc, 1)):
+                    lo = o + coff[b]
+                    hi = lo + L
+                    ta, tb, out = tabs[1, i1, lo:hi], tabs[1, i1 + 1, lo:hi], c1[lo:hi]
+                    for j in range(L):
+                        out[j] = ta[j] + f1 * (tb[j] - ta[j])
+                    ta, tb, out = tabs[1, i2, lo:hi], tabs[1, i2 + 1, lo:hi], c2[lo:hi]
+                    for j in range(L):
+                        out[j] = ta[j] + f2 * (tb[j] - ta[j])
+                    ta, tb, out = tabs[0, i1, lo:hi], tabs[0, i1 + 1, lo:hi], b1[lo:hi]
+                    for j in range(L):
+                        out[j] = ta[j] + f1 * (tb[j] - ta[j])
+                    ta, tb, out = tabs[0, i2, lo:hi], tabs[0, i2 + 1, lo:hi], b2[lo:hi]
+                    for j in range(L):
+                        out[j] = ta[j] + f2 * (tb[j] - ta[j])
                 for r in range(roff[b], roff[b + 1]):
                     s1 += (rtabs[0, i1, r] + f1 * (rtabs[0, i1 + 1, r] - rtabs[0, i1, r])) * w[r]
                     s2 += (rtabs[1, i2, r] + f2 * (rtabs[1, i2 + 1, r] - rtabs[1, i2, r])) * w[r]
@@ -290,14 +302,24 @@ def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, f
                 g21 += stabs[b, i1, 5] + f1 * (stabs[b, i1 + 1, 5] - stabs[b, i1, 5])
                 s2 += stabs[b, i2, 1] + f2 * (stabs[b, i2 + 1, 1] - stabs[b, i2, 1])
                 g22 += stabs[b, i2, 6] + f2 * (stabs[b, i2 + 1, 6] - stabs[b, i2, 6])
-                if use_ext:                          # hammer: stage contributions
-                    for j in range(coff[b], coff[b + 1]):
-                        cr1 = CT[i1, j] + f1 * (CT[i1 + 1, j] - CT[i1, j])
-                        ci1 = CT[i1, nc + j] + f1 * (CT[i1 + 1, nc + j] - CT[i1, nc + j])
-                        cr2 = CT[i2, j] + f2 * (CT[i2 + 1, j] - CT[i2, j])
-                        ci2 = CT[i2, nc + j] + f2 * (CT[i2 + 1, nc + j] - CT[i2, nc + j])
-                        s1 += cr1 * ext_c[p, 0, j] - ci1 * ext_c[p, 0, nc + j]
-                        s2 += cr2 * ext_c[p, 1, j] - ci2 * ext_c[p, 1, nc + j]
+            # s_i += Re(c_i . E_i x)
+            for j in range(nc):
+                ur = E1r[j] * xr[j] - E1i[j] * xi[j]
+                ui = E1r[j] * xi[j] + E1i[j] * xr[j]
+                s1 += c1r[j] * ur - c1i[j] * ui
+            for j in range(nc):
+                ur = E2r[j] * xr[j] - E2i[j] * xi[j]
+                ui = E2r[j] * xi[j] + E2i[j] * xr[j]
+                s2 += c2r[j] * ur - c2i[j] * ui
+            if use_ext:                              # hammer: stage contributions
+                for j in range(nc):
+                    s1 += c1r[j] * ext_c[p, 0, j] - c1i[j] * ext_c[p, 0, nc + j]
+                    s2 += c2r[j] * ext_c[p, 1, j] - c2i[j] * ext_c[p, 1, nc + j]
+                for b in range(nb):
+                    i1 = idx[b, k, 0]
+                    f1 = frac[b, k, 0]
+                    i2 = idx[b, k, 1]
+                    f2 = frac[b, k, 1]
                     for r in range(roff[b], roff[b + 1]):
                         cc1 = CRT[i1, r] + f1 * (CRT[i1 + 1, r] - CRT[i1, r])
                         cc2 = CRT[i2, r] + f2 * (CRT[i2 + 1, r] - CRT[i2, r])
@@ -314,41 +336,34 @@ def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, f
             F2 = (m11 * k2 * s2 - m21 * k1 * s1) / det
             if sgn != 0.0 and (sgn * F1 < 0.0 or sgn * F2 < 0.0):
                 F1, F2 = _contact_sets(s1, s2, k1, k2, g11, g12, g21, g22, sgn)
-            # x = xe + W_1 b_1 F_1 + W_2 b_2 F_2, then the end load from the end state
+            # x = xe + W_1 b_1 F_1 + W_2 b_2 F_2
+            for j in range(nc):
+                xr[j] = xer[j] + (W1r[j] * b1r[j] - W1i[j] * b1i[j]) * F1 + \
+                    (W2r[j] * b2r[j] - W2i[j] * b2i[j]) * F2
+            for j in range(nc):
+                xi[j] = xei[j] + (W1r[j] * b1i[j] + W1i[j] * b1r[j]) * F1 + \
+                    (W2r[j] * b2i[j] + W2i[j] * b2r[j]) * F2
+            for r in range(nr):
+                w[r] = we[r] + q1[r] * F1 + q2[r] * F2
+            # the end load from the end state
             se = 0.0
             ctot = 0.0
             for b in range(nb):
-                i1 = idx[b, k, 0]
-                f1 = frac[b, k, 0]
-                i2 = idx[b, k, 1]
-                f2 = frac[b, k, 1]
                 ie = idx[b, k, 2]
                 fe = frac[b, k, 2]
-                P0, P1, Q0, Q1 = tabs[2, i1], tabs[2, i1 + 1], tabs[3, i2], tabs[3, i2 + 1]
-                g1 = F1 * (1.0 - f1)
-                h1 = F1 * f1
-                g2 = F2 * (1.0 - f2)
-                h2 = F2 * f2
-                for j in range(coff[b], coff[b + 1]):
-                    xr[j] = xer[j] + g1 * P0[j] + h1 * P1[j] + g2 * Q0[j] + h2 * Q1[j]
-                for j in range(coff[b] + nc, coff[b + 1] + nc):
-                    x[j] = xe[j] + g1 * P0[j] + h1 * P1[j] + g2 * Q0[j] + h2 * Q1[j]
-                C0, C1 = tabs[4, ie], tabs[4, ie + 1]
-                e0 = 0.0
-                e1 = 0.0
-                for j in range(coff[b], coff[b + 1]):
-                    e0 += C0[j] * xr[j] - C0[nc + j] * xi[j]
-                    e1 += C1[j] * xr[j] - C1[nc + j] * xi[j]
-                se += e0 + fe * (e1 - e0)
-                se += stabs[b, ie, 2] + fe * (stabs[b, ie + 1, 2] - stabs[b, ie, 2])
-                ctot += stabs[b, ie, 7] + fe * (stabs[b, ie + 1, 7] - stabs[b, ie, 7])
-            for r in range(nr):
-                w[r] = we[r] + q1[r] * F1 + q2[r] * F2
-            for b in range(nb):
-                ie = idx[b, k, 2]
-                fe = frac[b, k, 2]
+                L = coff[b + 1] - coff[b]
+                for o in range(0, 2 * nc, max(nc, 1)):
+                    lo = o + coff[b]
+                    hi = lo + L
+                    ta, tb, out = tabs[1, ie, lo:hi], tabs[1, ie + 1, lo:hi], c1[lo:hi]
+                    for j in range(L):
+                        out[j] = ta[j] + fe * (tb[j] - ta[j])
                 for r in range(roff[b], roff[b + 1]):
                     se += (rtabs[4, ie, r] + fe * (rtabs[4, ie + 1, r] - rtabs[4, ie, r])) * w[r]
+                se += stabs[b, ie, 2] + fe * (stabs[b, ie + 1, 2] - stabs[b, ie, 2])
+                ctot += stabs[b, ie, 7] + fe * (stabs[b, ie + 1, 7] - stabs[b, ie, 7])
+            for j in range(nc):
+                se += c1r[j] * xr[j] - c1i[j] * xi[j]
             ke = kappa[k, 2]
             Fe = ke * se / (1.0 + ke * ctot)
             if sgn * Fe < 0.0:
@@ -369,8 +384,10 @@ def _kernel_py(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, fra
     """:func:`_kernel_loop` in numpy (vectorised over the modes of each step)."""
     nc = x.shape[0] // 2
     nb = len(coff) - 1
-    E, KE = (ecoef[2 * q] + 1j * ecoef[2 * q + 1] for q in range(2))
-    tc = [tabs[q, :, :nc] + 1j * tabs[q, :, nc:] for q in range(5)]
+    E, KE, E1, E2, W1, W2 = (ecoef[2 * q] + 1j * ecoef[2 * q + 1] for q in range(6))
+    Bc = tabs[0, :, :nc] + 1j * tabs[0, :, nc:]
+    Cc = tabs[1, :, :nc] + 1j * tabs[1, :, nc:]
+    tc = [Cc * E1, Cc * E2, Bc * W1, Bc * W2, Cc]
     CTc = CT[:, :nc] + 1j * CT[:, nc:]
     body = np.zeros(nc, dtype=np.int64)
     rbody = np.zeros(w.shape[0], dtype=np.int64)
@@ -728,6 +745,7 @@ class ModalIntegrator:
         # real-arithmetic output map: Re(xi . Oc) = [Re xi, Im xi] @ O2
         self.O2 = np.concatenate([self.Oc.real.T, -self.Oc.imag.T], axis=0)
         self.O2T = np.ascontiguousarray(self.O2.T)
+        self.O2_32 = self.O2.astype(np.float32)
 
     def _build_tables(self, speed):
         """Kernel tables over the body angle (see :func:`_kernel_loop`)."""
@@ -736,13 +754,10 @@ class ModalIntegrator:
         rows = Bc.shape[0]
         nb = len(self.bodies)
         split = lambda a: np.concatenate([a.real, a.imag], axis=-1)  # noqa: E731
-        gE1, gE2, gW1, gW2 = (gc[k][None, :] for k in ("E1", "E2", "W1", "W2"))
-        self.tabs = np.ascontiguousarray(np.stack([split(Cc * gE1), split(Cc * gE2),
-                                                   split(Bc * gW1), split(Bc * gW2),
-                                                   split(Cc)]))
+        self.tabs = np.ascontiguousarray(np.stack([split(Bc), split(Cc)]))
         self.rtabs = np.ascontiguousarray(np.stack([
             CR @ rc["E1"], CR @ rc["E2"], BR @ rc["W1"].T, BR @ rc["W2"].T, CR]))
-        self.CT, self.CRT = self.tabs[4], self.rtabs[4]
+        self.CT, self.CRT = self.tabs[1], self.rtabs[4]
         self.ecoef = np.zeros((12, self.nc))
         for q, name in enumerate(("E", "KE", "E1", "E2", "W1", "W2")):
             if name != "KE":                       # KE: set with the loads
@@ -989,7 +1004,7 @@ class ModalIntegrator:
             kappa = np.zeros((n, 3))
         fs = sample_rate or 1.0 / self.dt
         ext_step, ext_c, ext_r, hsum, yft = self._hit_inputs(hits, steps, fs)
-        X = np.empty((n, 2 * self.nc))
+        X = np.empty((n, 2 * self.nc), dtype=OUT_DTYPE)
         W = np.empty((n, self.nr))
         Fo = np.empty(n)
         x = np.concatenate([self.xi.real, self.xi.imag])
@@ -1016,8 +1031,8 @@ class ModalIntegrator:
     def _outputs(self, Xi, W, Fo, idx, frac):
         if self.eq.outputs is None:
             return np.zeros((len(Fo), 0))
-        y = np.ascontiguousarray((self.O2T @ Xi.T).T) if self.nc else \
-            np.zeros((len(Fo), self.O2.shape[1]))
+        y = (Xi @ (self.O2_32 if Xi.dtype == np.float32 else self.O2)).astype(np.float64) \
+            if self.nc else np.zeros((len(Fo), self.O2.shape[1]))
         if self.nr:
             y += W @ self.OR.T
         y += self.y0

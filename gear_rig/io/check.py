@@ -417,13 +417,16 @@ def _fmt(v, spec: str) -> str:
 
 
 def mode_table(modes) -> str:
-    """Model vs identified frequencies, error, damping and MAC (frf/result's ``modes``)."""
+    """Model vs identified frequencies, error, damping and MAC (frf/result's ``modes``); a
+    mode the grid does not excite shows dashes."""
     rows = [f"{'model Hz':>9} {'x':>2} {'family':15} {'excited':7} {'ident. Hz':>9} "
             f"{'error %':>8} {'damping %':>9} {'MAC':>6}"]
 
     def f(v, fmt):
         return "-" if v is None else format(v, fmt)
     for m in modes or []:
+        if not m["excited"]:                 # nearest identified pole means nothing here
+            m = {**m, "identified_hz": None, "error": None, "damping": None, "mac": None}
         rows.append(f"{m['model_hz']:9.2f} {m['multiplicity']:2d} {str(m['family'])[:15]:15} "
                     f"{'yes' if m['excited'] else 'no':7} {f(m['identified_hz'], '9.2f'):>9} "
                     f"{f(None if m['error'] is None else 100 * m['error'], '+8.4f'):>8} "

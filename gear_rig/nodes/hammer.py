@@ -59,6 +59,11 @@ class Hammer(Node):
                              3600.0)
         self.lead = d("lead", 0.5, "pulses published this early in simulation time (s)", 0.0,
                       10.0)
+        self.subscribers = d("subscribers", 2, "start only once hammer/impact has this many "
+                             "subscribers (simulator, frf, recorder: no hit lost to discovery)",
+                             0, 100)
+        self.progress_subscribers = d("progress_subscribers", 1, "and hammer/progress this many "
+                                      "(frf, recorder, a test)", 0, 100)
         rq = common.reliable_qos()
         self.pub_impact = self.create_publisher(WrenchStamped, "hammer/impact", rq)
         self.pub_progress = self.create_publisher(String, "hammer/progress", rq)
@@ -132,6 +137,9 @@ class Hammer(Node):
         if sim and now <= 0.0:
             return                                   # no /clock yet
         if self.t0 is None:
+            if (self.pub_impact.get_subscription_count() < self.subscribers or
+                    self.pub_progress.get_subscription_count() < self.progress_subscribers):
+                return                               # a peer not matched yet: wait
             self.t0 = now + self.start_delay
         elif now < self.last:           # clock went back (simulator restarted): the last
             i = self.events[self.k - 1][1].index if self.k else 0      # point hit once more

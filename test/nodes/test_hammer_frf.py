@@ -39,7 +39,8 @@ def test_modal_test_scenario_end_to_end(ros_context, tmp_path):
     procs = [start("simulator", "scenario:=modal-test", "real_time_factor:=2.0",
                    "cutoff_hz:=5000.0", "imu_decimation:=5120", *DAMPING,
                    log=logs["simulator"]),
-             start("hammer", "use_sim_time:=true", "double_every:=40", log=logs["hammer"]),
+             start("hammer", "use_sim_time:=true", "double_every:=40",
+                   "progress_subscribers:=2", log=logs["hammer"]),   # frf and this test
              start("frf", "use_sim_time:=true", f"output_dir:={out}", *DAMPING,
                    log=logs["frf"])]
     try:
@@ -97,7 +98,8 @@ def test_bad_input_rejected_and_restart_survived(ros_context, tmp_path):
 
     logs = {n: tmp_path / f"{n}.log" for n in ("hammer", "frf")}
     ham = start("hammer", "points:=['pinion.web@0.1,0', 'pinion.nowhere']", "hits:=1",
-                "interval:=0.2", "start_delay:=0.0", log=logs["hammer"])
+                "interval:=0.2", "start_delay:=0.0", "subscribers:=1",
+                "progress_subscribers:=0", log=logs["hammer"])
     fr = None
     try:
         rq = common.reliable_qos()
@@ -185,7 +187,8 @@ def test_hammer_runs_on_sim_time_and_repeats_a_point_after_a_clock_reset(ros_con
     log = tmp_path / "hammer.log"
     ham = start("hammer", "use_sim_time:=true", "points:=['pinion.web@0.1,0', "
                 "'pinion.web@0.1,90']", "hits:=2", "interval:=0.5", "start_delay:=0.5",
-                "lead:=0.2", "double_every:=2", log=log)
+                "lead:=0.2", "double_every:=2", "subscribers:=1", "progress_subscribers:=0",
+                log=log)
     try:
         rq = common.reliable_qos()
         lis = Listener(ros_context, {"hammer/impact": (WrenchStamped, rq),

@@ -46,7 +46,7 @@ def main() -> None:
     rows = []
     t0 = time.perf_counter()
     with threadpool_limits(1):
-        st = {k: sweep._make_stepper(cfg, k, 51200.0, 25e3, None)[1] for k in ("dem", "rgm")}
+        st = {k: sweep.make_stepper(cfg, k, 51200.0, 25e3, None)[1] for k in ("dem", "rgm")}
         for w in a.speeds:
             tq = a.power / w
             r = {k: point(s, w, tq, teeth) for k, s in st.items()}

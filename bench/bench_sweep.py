@@ -33,7 +33,7 @@ def overlay(cfg, kind, f_m, torque, substeps, path):
     fig, ax = plt.subplots(figsize=(8, 4))
     with threadpool_limits(1):
         for integ, sub in (("fast", None), ("reference", substeps)):
-            st = sweep._make_stepper(cfg, kind, 51200.0, 25e3, None, integ, sub)[1]
+            st = sweep.make_stepper(cfg, kind, 51200.0, 25e3, None, integ, sub)[1]
             sweep.steady_point(st, f_m, torque, teeth, 0, max_windows=2)
             b = st.step(int(round(5 * 51200 / f_m)) + 1)
             ax.plot(1e3 * (b.time - b.time[0]), 1e6 * b.dte, lw=1.2 if integ == "fast" else 2.5,

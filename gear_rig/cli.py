@@ -175,12 +175,7 @@ def _cmd_sweep(args) -> int:
 def _cmd_study(args) -> int:
     from .core import config, sweep
     data = config.apply_overrides(config.read_yaml(args.config), args.overrides)
-    paths, values = sweep.parse_vary(args.vary)
-    jobs = []
-    for v in values:
-        over = [f"{p}={json.dumps(v)}" for p in paths]
-        jobs.append((f"{'+'.join(paths)}={v}", config.from_dict(config.apply_overrides(data, over)),
-                     args.model))
+    jobs = [(label, cfg, args.model) for label, cfg in sweep.study_configs(data, args.vary)]
     results = _run_sweeps(args, jobs)
     if args.json:
         print(json.dumps({"vary": args.vary, "runs": [r.to_dict() for r in results]}))

@@ -169,7 +169,8 @@ def steady_point(stepper, f_mesh: float, torque: float, teeth: int, bearing: int
 _WORKER: dict = {}
 
 
-def _make_stepper(cfg, kind, sample_rate, cutoff_hz, damping, integrator="fast", substeps=None):
+def make_stepper(cfg, kind, sample_rate, cutoff_hz, damping, integrator="fast", substeps=None):
+    """The model and a :class:`Stepper` (fast, or the reference with ``substeps``) for sweeps."""
     from . import model as model_mod
     from .stepper import Stepper
     mdl = model_mod.build(cfg, kind)
@@ -190,7 +191,7 @@ def one_thread():
 
 def _init(*args):
     one_thread()
-    _WORKER["stepper"] = _make_stepper(*args)[1]
+    _WORKER["stepper"] = make_stepper(*args)[1]
 
 
 def _run(args):
@@ -230,7 +231,7 @@ def sweep(cfg, kind: str = "elastic", mesh_hz=None, torque: float | None = None,
     if workers == 1:
         from threadpoolctl import threadpool_limits
         with threadpool_limits(1):
-            st = _make_stepper(cfg, kind, sample_rate, cutoff_hz, damping, integrator,
+            st = make_stepper(cfg, kind, sample_rate, cutoff_hz, damping, integrator,
                                substeps)[1]
             for i, j in enumerate(jobs):
                 results[i] = steady_point(st, *j)
@@ -327,13 +328,13 @@ def parse_vary(spec: str) -> tuple[list[str], list]:
     return paths, vals
 
 
-def study(data: dict, spec: str, kind: str = "elastic", mesh_hz=None, **kw) -> list[SweepResult]:
-    """One sweep per value of ``spec`` (:func:`parse_vary`), applied to every path."""
+def study_configs(data: dict, spec: str) -> list[tuple[str, object]]:
+    """(label, configuration) per value of ``spec`` (:func:`parse_vary`), the value applied to
+    every path of the spec; ``data`` the raw YAML mapping."""
     from . import config
     paths, vals = parse_vary(spec)
     out = []
     for v in vals:
         over = [f"{p}={json.dumps(v)}" for p in paths]
-        cfg = config.from_dict(config.apply_overrides(data, over))
-        out.append(sweep(cfg, kind, mesh_hz, label=f"{'+'.join(paths)}={v}", **kw))
+        out.append((f"{'+'.join(paths)}={v}", config.from_dict(config.apply_overrides(data, over))))
     return out

@@ -342,7 +342,7 @@ def _check_running(st: Stitched, info: dict, prob: list) -> dict | None:
         cutoff = float((info.get("stepper") or {}).get("cutoff_hz") or 25e3)
         fs = float(info["sample_rate_hz"])
         with threadpool_limits(1):
-            _, stp = sweep_mod._make_stepper(cfg, info.get("model", "elastic"), fs, cutoff, None)
+            _, stp = sweep_mod.make_stepper(cfg, info.get("model", "elastic"), fs, cutoff, None)
             settle = sweep_mod.settle_time(stp)
             bearing, _ = sweep_mod.input_bearing(cfg)
             ref = sweep_mod.steady_point(stp, f_mesh, torque, teeth, bearing)

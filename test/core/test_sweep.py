@@ -52,7 +52,7 @@ def test_steady_state_criterion_holds(cfg, rgm_sweep):
     """Almost every point meets the 1 % criterion, and a converged point's RMS stays within
     2 % when the run is continued for three more windows."""
     assert rgm_sweep.converged.mean() > 0.9
-    st = sweep._make_stepper(cfg, "rgm", 51200.0, 25e3, None)[1]
+    st = sweep.make_stepper(cfg, "rgm", 51200.0, 25e3, None)[1]
     f = 2500.0
     p = sweep.steady_point(st, f, rgm_sweep.torque_nm, 70, 0)
     assert p["converged"]
@@ -97,7 +97,7 @@ def test_dem_and_rgm_dynamics_agree_at_the_papers_speeds(preset):
     model (E = 2.1e18) and the RGM give the same steady DTE RMS within 5 % (measured: < 0.01 %,
     bench/bench_response_check.py) and the same mean DTE."""
     cfg = config.load(preset("response_check"))
-    st = {k: sweep._make_stepper(cfg, k, 51200.0, 25e3, None)[1] for k in ("dem", "rgm")}
+    st = {k: sweep.make_stepper(cfg, k, 51200.0, 25e3, None)[1] for k in ("dem", "rgm")}
     for w in (50.0, 500.0, 1000.0):
         f_m = 70 * w / (2 * math.pi)
         r = {k: sweep.steady_point(s, f_m, 5e4 / w, 70, 0) for k, s in st.items()}

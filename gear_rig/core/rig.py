@@ -295,20 +295,21 @@ def _finite(field_: str, value) -> float:
     return v
 
 
-def check_speed(value, lo: float = SPEED_RANGE[0], hi: float = SPEED_RANGE[1],
-                field_: str = "command/speed.data") -> float:
+def _in_range(field_, value, lo: float, hi: float, unit: str) -> float:
     v = _finite(field_, value)
     if not lo <= v <= hi:
-        raise Rejected(field_, v, f"{lo:g} .. {hi:g} rad/s")
+        raise Rejected(field_, v, f"{lo:g} .. {hi:g} {unit}")
     return v
+
+
+def check_speed(value, lo: float = SPEED_RANGE[0], hi: float = SPEED_RANGE[1],
+                field_: str = "command/speed.data") -> float:
+    return _in_range(field_, value, lo, hi, "rad/s")
 
 
 def check_torque(value, lo: float = TORQUE_RANGE[0], hi: float = TORQUE_RANGE[1],
                  field_: str = "command/torque.data") -> float:
-    v = _finite(field_, value)
-    if not lo <= v <= hi:
-        raise Rejected(field_, v, f"{lo:g} .. {hi:g} N m")
-    return v
+    return _in_range(field_, value, lo, hi, "N m")
 
 
 def check_hit(model, point: str, force, contact_s: float = 0.0, at_s: float = 0.0,

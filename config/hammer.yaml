@@ -17,5 +17,6 @@
     double_ratio: 0.5
     start_delay: 0.5        # s after rig/info (simulation time with use_sim_time)
     lead: 0.5               # s of simulation time a pulse is published early
+    settle: 1.0             # s of wall time after peers matched before the plan starts
     subscribers: 3          # wait for simulator, frf and recorder on hammer/impact
     progress_subscribers: 2 # and for frf and recorder on hammer/progress

@@ -195,6 +195,7 @@ class ImpactSession:
         self.estimators: dict[str, frf.FrfEstimator] = {}
         self.events: list[HitEvent] = []
         self._marks: list[tuple[float, str]] = []
+        self.gaps: list[tuple[float, int]] = []   # (time s, samples lost) where the stream jumped
         self.reset_stream()
 
     def reset_stream(self) -> None:
@@ -235,6 +236,9 @@ class ImpactSession:
         if self._i0 is None or first_index != self._i0 + self._buf.shape[1]:
             if self._i0 is not None and first_index < self._i0 + self._buf.shape[1]:
                 self.reset_stream()
+            elif self._i0 is not None:
+                end = self._i0 + self._buf.shape[1]
+                self.gaps.append((end / self.fs, first_index - end))
             self._buf = self._buf[:, :0]
             self._i0, self._scan = first_index, first_index + self.n_pre + 1
         self._buf = np.concatenate([self._buf, np.vstack([f, x])], axis=1)
@@ -436,5 +440,6 @@ def report(ref: ModelModes, fit, shapes, point_names, session: ImpactSession | N
            "all_excited_matched": all(r["matched"] for r in rows if r["excited"])}
     if session is not None:
         out["hits"] = session.summary()
+        out["stream_gaps"] = [{"time": t, "samples": n} for t, n in session.gaps]
         out["settings"] = vars(session.s)
     return out

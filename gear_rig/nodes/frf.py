@@ -146,15 +146,20 @@ class Frf(Node):
                 2 * s.pretrigger
 
     def _on_block(self, msg: PointCloud2) -> None:
-        if self.session is None:
-            return
+        if self.session is None or self.finish_at == math.inf:
+            return                            # nothing to analyse, or analysed (a new hit
+                                              # starts a new session)
         try:
             b = io_blocks.from_msg(msg)
+            n_gaps = len(self.session.gaps)
             events = self.session.feed_columns({"sample_index": b.sample_index, **b.channels})
         except (GearRigError, ValueError, KeyError, TypeError) as exc:
             common.reject(self, "daq/blocks", f"{msg.width} samples", f"a DAQ table with "
                           f"hammer_force and {', '.join(self.session.channels)} ({exc})")
             return
+        for t_gap, lost in self.session.gaps[n_gaps:]:
+            self.get_logger().warning(f"daq/blocks: {lost} samples missing at t = {t_gap:.4f} s "
+                                      f"(a hit there is lost)")
         for e in events:
             if not e.accepted:
                 self.get_logger().warning(f"hit at t = {e.time:.4f} s on {e.point} rejected: "

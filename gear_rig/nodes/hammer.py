@@ -16,6 +16,7 @@ jumps back (simulator restarted) repeats the hits of the last point hit.
 from __future__ import annotations
 
 import json
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
@@ -64,6 +65,9 @@ class Hammer(Node):
                              0, 100)
         self.progress_subscribers = d("progress_subscribers", 1, "and hammer/progress this many "
                                       "(frf, recorder, a test)", 0, 100)
+        self.settle = d("settle", 1.0, "wall-clock wait after the peers matched and the plan is "
+                        "made, before the plan's clock starts (discovery and a /clock backlog "
+                        "settle: the first pulse is not late)", 0.0, 60.0)
         rq = common.reliable_qos()
         self.pub_impact = self.create_publisher(WrenchStamped, "hammer/impact", rq)
         self.pub_progress = self.create_publisher(String, "hammer/progress", rq)
@@ -71,7 +75,7 @@ class Hammer(Node):
         self.plan = self.events = self.model = None
         self.preset = None
         self.k = 0                     # next event
-        self.t0 = self.last = None
+        self.t0 = self.last = self.matched = None
         self.pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", rq)
         self.create_timer(TICK_S, self._tick)
         self.create_timer(1.0, self._diagnostics)
@@ -125,7 +129,7 @@ class Hammer(Node):
         self.preset, self.plan = key, plan
         self.events = [(imp.time + dt, imp, j, pk) for imp in plan.schedule()
                        for j, (dt, pk) in enumerate(imp.pulses)]
-        self.k, self.t0 = 0, None
+        self.k, self.t0, self.matched = 0, None, None
         self.get_logger().info(f"plan: {len(plan.points)} points x {plan.hits} hits every "
                                f"{plan.interval:g} s ({len(self.events)} pulses)")
 
@@ -139,7 +143,13 @@ class Hammer(Node):
         if self.t0 is None:
             if (self.pub_impact.get_subscription_count() < self.subscribers or
                     self.pub_progress.get_subscription_count() < self.progress_subscribers):
+                self.matched = None
                 return                               # a peer not matched yet: wait
+            wall = time.monotonic()
+            if self.matched is None:
+                self.matched = wall
+            if wall - self.matched < self.settle:
+                return
             self.t0 = now + self.start_delay
         elif now < self.last:           # clock went back (simulator restarted): the last
             i = self.events[self.k - 1][1].index if self.k else 0      # point hit once more

@@ -192,12 +192,15 @@ class Simulator(Node):
 
     def _on_hit(self, msg: WrenchStamped) -> None:
         f, st = msg.wrench.force, msg.header.stamp
+        stamp = st.sec + st.nanosec * 1e-9
         try:
-            h = self.rig.hit(msg.header.frame_id, (f.x, f.y, f.z), msg.wrench.torque.x,
-                             st.sec + st.nanosec * 1e-9)
+            h = self.rig.hit(msg.header.frame_id, (f.x, f.y, f.z), msg.wrench.torque.x, stamp)
         except rig_mod.Rejected as exc:
             self._reject(exc)
             return
+        if 0.0 < stamp < h.at:
+            self.get_logger().warning(f"hammer/impact stamped t = {stamp:.6f} s arrived "
+                                      f"{h.at - stamp:.3f} s late: applied at t = {h.at:.6f} s")
         self.get_logger().info(f"hit {msg.header.frame_id} (node {h.node}) peak {h.peak:.4g} N "
                                f"contact {h.duration:.3g} s at t = {h.at:.6f} s")
 

@@ -63,7 +63,8 @@ def test_modal_test_scenario_end_to_end(ros_context, tmp_path):
     assert len(excited) == 7 and rep["all_excited_matched"]
     assert all(abs(r["error"]) < 0.01 and r["mac"] > 0.9 for r in excited)
     hits = rep["hits"]
-    assert sum(h["accepted"] for h in hits.values()) == 72 and len(hits) == 24
+    assert sum(h["accepted"] for h in hits.values()) == 72 and len(hits) == 24, (
+        hits, rep.get("stream_gaps"), *(p.read_text()[-3000:] for p in logs.values()))
     assert sum(h["rejected"].get("double hit", 0) for h in hits.values()) == 1
     prog = [json.loads(m.data) for m in lis.msgs["hammer/progress"]]
     assert prog[-1]["done"] and prog[-1]["points"] == 24 and len(prog) == 73

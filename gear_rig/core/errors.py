@@ -15,3 +15,11 @@ class ModelError(GearRigError):
 
 class SolverError(GearRigError):
     """A numerical solve that failed (eigen-solver not converged, singular system)."""
+
+
+class Rejected(ValueError):
+    """An input that is not allowed: ``field``, ``value``, ``allowed``."""
+
+    def __init__(self, field_: str, value, allowed: str):
+        self.field, self.value, self.allowed = field_, value, allowed
+        super().__init__(f"{field_}={value!r} is not allowed; allowed: {allowed}")

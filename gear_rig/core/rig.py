@@ -4,9 +4,8 @@ DAQ table of a stepped block (the simulator node only translates this to and fro
 * :data:`SCENARIOS`: ``modal-test`` (config/modal_test.yaml, not rotating, clamped ends; web and
   shaft accelerometers) and ``running`` (config/instance1.yaml at 500 rad/s, 50 kW; an
   accelerometer on the pinion's input bearing housing).
-* :class:`Accelerometer`: true acceleration at a point (stationary frame) -> Butterworth low-pass
-  of the sensor's bandwidth (state carried across blocks) -> + white noise (density
-  (m/s^2)/sqrt(Hz), seeded) -> x sensitivity (V/(m/s^2); 0 = unity, output in m/s^2).
+* Accelerometers: :mod:`gear_rig.core.sensors` (:class:`SensorSpec`, :class:`Accelerometer`);
+  :class:`Downsampler` makes the accel/<sensor> stream.
 * :class:`Pacer`: wall-clock pacing of blocks, real-time lag, overruns, dropped (slipped) blocks.
 * :func:`check_speed`, :func:`check_torque`, :func:`check_hit`: raise :class:`Rejected` naming
   the field, the value and what is allowed.
@@ -16,7 +15,6 @@ DAQ table of a stepped block (the simulator node only translates this to and fro
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -27,57 +25,19 @@ from . import config as config_mod
 from . import model as model_mod
 from . import points
 from .dynamics import Hit
-from .errors import ConfigError, ModelError
+from .errors import ConfigError, ModelError, Rejected
+from .sensors import AXES, Accelerometer, SensorSpec
 
 SPEED_RANGE = (0.0, 1500.0)          # rad/s (pinion)
 TORQUE_RANGE = (-5000.0, 5000.0)     # N m (input torque)
 PEAK_RANGE = (0.0, 1.0e5)            # N (hammer peak force; exclusive lower bound)
 CONTACT_RANGE = (2e-5, 5e-3)         # s (hammer contact time)
 DEFAULT_CONTACT_S = 1e-4
-AXES = "xyz"
-_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-
-
-class Rejected(ValueError):
-    """An input that is not allowed: ``field``, ``value``, ``allowed``."""
-
-    def __init__(self, field_: str, value, allowed: str):
-        self.field, self.value, self.allowed = field_, value, allowed
-        super().__init__(f"{field_}={value!r} is not allowed; allowed: {allowed}")
 
 
 # --------------------------------------------------------------------------------------------
 # scenarios
 # --------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class SensorSpec:
-    """One accelerometer: ``point`` (:mod:`gear_rig.core.points` name), measured ``axes``
-    (subset of "xyz", stationary frame), ``sensitivity`` V/(m/s^2) (0: unity, m/s^2 out),
-    ``noise_density`` (m/s^2)/sqrt(Hz) (white, 0: none), ``bandwidth_hz`` (2nd-order Butterworth
-    low-pass, 0: none)."""
-    name: str
-    point: str
-    axes: str = "xyz"
-    sensitivity: float = 0.0
-    noise_density: float = 0.0
-    bandwidth_hz: float = 0.0
-
-    def check(self, sample_rate: float) -> None:
-        if not _NAME.match(self.name):
-            raise Rejected("sensors", self.name, "names like [A-Za-z_][A-Za-z0-9_]*")
-        p = f"sensor.{self.name}"
-        if not self.axes or any(a not in AXES for a in self.axes) or \
-                len(set(self.axes)) != len(self.axes):
-            raise Rejected(f"{p}.axes", self.axes, "a non-empty subset of 'xyz', no repeats")
-        for key in ("sensitivity", "noise_density", "bandwidth_hz"):
-            v = getattr(self, key)
-            if not (math.isfinite(v) and v >= 0):
-                raise Rejected(f"{p}.{key}", v, ">= 0 (0: off / unity)")
-        if self.bandwidth_hz >= 0.5 * sample_rate:
-            raise Rejected(f"{p}.bandwidth_hz", self.bandwidth_hz,
-                           f"0 or below the Nyquist frequency {0.5 * sample_rate:g} Hz")
-
-
 @dataclass(frozen=True)
 class Scenario:
     """A named rig set-up: preset file (in config/), operating point, damping (alpha 1/s, beta
@@ -137,39 +97,8 @@ def preset_path(preset: str) -> Path:
 
 
 # --------------------------------------------------------------------------------------------
-# accelerometer model
+# decimation of the accelerometer stream (accel/<sensor>)
 # --------------------------------------------------------------------------------------------
-class Accelerometer:
-    """Sensor model of :class:`SensorSpec` on (n, 3) true accelerations (m/s^2)."""
-
-    def __init__(self, spec: SensorSpec, sample_rate: float, seed: int = 0):
-        spec.check(sample_rate)
-        self.spec, self.fs = spec, float(sample_rate)
-        self.cols = [AXES.index(a) for a in spec.axes]
-        self.rng = np.random.Generator(np.random.PCG64(seed))
-        self.std = spec.noise_density * math.sqrt(0.5 * self.fs)   # m/s^2 per sample
-        self.gain = spec.sensitivity if spec.sensitivity > 0 else 1.0
-        self.unit = "V" if spec.sensitivity > 0 else "m/s^2"
-        self.sos = sig.butter(2, spec.bandwidth_hz, fs=self.fs, output="sos") \
-            if spec.bandwidth_hz > 0 else None
-        self.zi = None
-
-    def __call__(self, acc: np.ndarray) -> np.ndarray:
-        """(n, len(axes)) sensor output (V, or m/s^2 for unity sensitivity)."""
-        a = np.asarray(acc, dtype=float)[:, self.cols]
-        if self.sos is not None:
-            if self.zi is None:                    # start settled at the first value
-                self.zi = sig.sosfilt_zi(self.sos)[:, :, None] * a[0][None, None, :]
-            a, self.zi = sig.sosfilt(self.sos, a, axis=0, zi=self.zi)
-        if self.std > 0:
-            a = a + self.std * self.rng.standard_normal(a.shape)
-        return self.gain * a
-
-    def to_si(self, out: np.ndarray) -> np.ndarray:
-        """Sensor output back to m/s^2 (what the Imu messages carry)."""
-        return np.asarray(out) / self.gain
-
-
 class Downsampler:
     """Anti-alias (4th-order Butterworth at 0.4 x the output rate, state carried) and keep every
     ``factor``-th sample; the phase is kept across blocks (block size need not divide)."""

@@ -28,8 +28,11 @@ from .dynamics import Hit
 from .errors import ConfigError, ModelError, Rejected
 from .sensors import AXES, Accelerometer, SensorSpec
 
-SPEED_RANGE = (0.0, 1500.0)          # rad/s (pinion)
-TORQUE_RANGE = (-5000.0, 5000.0)     # N m (input torque)
+from . import faults as faults_mod
+from .profile import SPEED_RANGE, TORQUE_RANGE, Profile
+
+TACHO_V = 5.0                        # tacho pulse height (V, TTL)
+TACHO_WIDTH = 2.0 * math.pi / 36.0   # pulse width (rad of the pinion: 10 deg)
 PEAK_RANGE = (0.0, 1.0e5)            # N (hammer peak force; exclusive lower bound)
 CONTACT_RANGE = (2e-5, 5e-3)         # s (hammer contact time)
 DEFAULT_CONTACT_S = 1e-4
@@ -278,12 +281,22 @@ def check_hit(model, point: str, force, contact_s: float = 0.0, at_s: float = 0.
 # --------------------------------------------------------------------------------------------
 # the rig
 # --------------------------------------------------------------------------------------------
+def tacho(pinion_angle) -> np.ndarray:
+    """Once-per-revolution tacho of the pinion (V): ``TACHO_V`` while the angle (rad, about +x,
+    0 at the start) is within ``TACHO_WIDTH`` after a whole turn, else 0; the rising edge is the
+    sample at or just after each angle 2 pi k."""
+    return np.where(np.mod(np.asarray(pinion_angle, dtype=float), 2.0 * math.pi) < TACHO_WIDTH,
+                    TACHO_V, 0.0)
+
+
 def columns(block, sensor_out: dict, ratios: dict | None = None) -> dict:
     """DAQ table columns of a stepper :class:`~gear_rig.core.stepper.Block` (after the sample
-    index and time): ``Block.channels()``, then ``<body>_speed`` / ``<body>_angle`` of the other
+    index and time): ``Block.channels()``, ``tacho`` (V, :func:`tacho`), then
+    ``<body>_speed`` / ``<body>_angle`` of the other
     bodies (rad/s, rad about +x: ``ratio`` x the pinion's), then ``acc.<sensor>.<axis>`` of each
     sensor model (``sensor_out``: name -> (axes, (n, k) array))."""
     out = dict(block.channels())
+    out["tacho"] = tacho(block.pinion_angle)
     for body, r in (ratios or {}).items():
         if body != "pinion":
             out[f"{body}_speed"] = r * block.speed
@@ -314,7 +327,8 @@ class Rig:
                  preset: str | None = None, overrides=(), sample_rate: float | None = None,
                  speed: float | None = None, power: float | None = None,
                  torque: float | None = None, sensors=None, seed: int = 0,
-                 imu_decimation: int = 50, cutoff_hz: float | None = None):
+                 imu_decimation: int = 50, cutoff_hz: float | None = None,
+                 faults=(), profile: Profile | dict | str | None = None):
         scn = scenario(scn) if isinstance(scn, str) else scn
         if preset:
             scn = replace(scn, preset=preset)
@@ -326,7 +340,17 @@ class Rig:
         names = [s.name for s in self.sensors]
         if len(set(names)) != len(names):
             raise Rejected("sensors", names, "distinct names")
-        self.model = model_mod.build(config_mod.load(self.preset, list(overrides)), kind)
+        self.profile = None if profile is None else profile if isinstance(profile, Profile) \
+            else Profile.from_dict(profile) if isinstance(profile, dict) else \
+            Profile.load(profile)
+        flist = tuple(f for f in faults if not isinstance(f, dict)) + \
+            faults_mod.FaultSet.from_specs([f for f in faults if isinstance(f, dict)])
+        cfg = config_mod.load(self.preset, list(overrides))
+        losses = [f for f in flist if isinstance(f, faults_mod.BearingLoss)]
+        if losses:
+            cfg = faults_mod.apply_bearing_loss(cfg, *losses)
+        self.model = model_mod.build(cfg, kind)
+        self.faults = faults_mod.FaultSet.from_model(self.model, flist)
         for s in self.sensors:
             s.check(self.fs)
             try:
@@ -340,6 +364,10 @@ class Rig:
                  if s.point not in bearings}
         op = {}
         sp_ = scn.speed if speed is None else speed
+        if self.profile is not None and self.profile.speed:
+            sp_ = self.profile.speed_at(0.0)
+        if self.profile is not None and self.profile.torque:
+            torque = self.profile.torque_at(0.0)
         if torque is not None:
             op["torque"] = torque
         elif power is not None:
@@ -350,7 +378,8 @@ class Rig:
             op["power"] = scn.power
         self.stepper = Stepper(self.model, sample_rate=self.fs, speed=sp_, damping=scn.damping,
                                sensors=extra or None, seed=seed,
-                               cutoff_hz=cutoff_hz or DEFAULT_CUTOFF_HZ, **op)
+                               cutoff_hz=cutoff_hz or DEFAULT_CUTOFF_HZ,
+                               mesh_modifier=None if self.faults.empty else self.faults, **op)
         self.ratios = {b.name: float(b.ratio) for b in self.stepper.eq.bodies}
         self.acc = {s.name: Accelerometer(s, self.fs, seed=seed + 1 + k)
                     for k, s in enumerate(self.sensors)}
@@ -361,14 +390,62 @@ class Rig:
 
     # -- commands ----------------------------------------------------------------------------
     def set_speed(self, value) -> float:
+        """Speed set-point (rad/s) from the next block on; ends a profile's speed track."""
         v = check_speed(value)
+        if self.profile is not None and self.profile.speed:
+            self.profile = replace(self.profile, speed=())
         self.stepper.set_operating(speed=v)
         return v
 
     def set_torque(self, value) -> float:
+        """Input torque (N m) from the next block on; ends a profile's torque track."""
         v = check_torque(value)
+        if self.profile is not None and self.profile.torque:
+            self.profile = replace(self.profile, torque=())
         self.stepper.set_operating(torque=v)
         return v
+
+    def set_profile(self, profile: Profile | None, start: float | None = None) -> None:
+        """Follow ``profile`` (its times from ``start`` s of simulation time; default now)."""
+        t0 = self.stepper.time if start is None else float(start)
+        self.profile = None if profile is None else replace(
+            profile, speed=tuple((t + t0, v) for t, v in profile.speed),
+            torque=tuple((t + t0, v) for t, v in profile.torque))
+
+    def inject(self, fault) -> object:
+        """Add a fault (a :mod:`gear_rig.core.faults` object or its spec dict, times in
+        simulation seconds; a spec without ``onset_s`` starts now) from the next block on.  A bearing stiffness loss changes the
+        model: allowed only at construction."""
+        if isinstance(fault, dict):
+            fault = dict(fault)
+            if fault.get("type") in ("tooth_crack", "spall"):
+                fault.setdefault("onset_s", self.stepper.time)   # default: from now on
+            try:
+                (fault,) = faults_mod.FaultSet.from_specs([fault])
+            except ConfigError as exc:
+                raise Rejected("fault", fault, str(exc).replace("faults.0.", "")) from None
+        if not isinstance(fault, tuple(faults_mod.FAULT_TYPES.values())):
+            raise Rejected("fault", fault, "a fault spec object with 'type' (one of "
+                           f"{', '.join(faults_mod.FAULT_TYPES)}) and its fields")
+        if isinstance(fault, faults_mod.BearingLoss):
+            raise Rejected("fault.type", "bearing_loss", "tooth_crack, spall, eccentricity, "
+                           "lead_error at run time (a bearing loss rebuilds the model: give "
+                           "it at start, the 'faults' parameter)")
+        self.faults = faults_mod.FaultSet.from_model(self.model, (*self.faults.faults, fault))
+        self.stepper.integ.set_mesh_modifier(self.faults)
+        return fault
+
+    def fault_state(self) -> dict:
+        """Ground truth now (:meth:`gear_rig.core.faults.FaultSet.state`)."""
+        return self.faults.state(self.stepper.time)
+
+    def _follow_profile(self, n: int) -> None:
+        p = self.profile
+        if p is None:
+            return
+        t = self.stepper.time + 0.5 * n / self.fs          # the block's middle
+        self.stepper.set_operating(speed=p.speed_at(t), torque=p.torque_at(t),
+                                   rebuild_rad_s=p.rebuild_rad_s, loads_rad_s=p.loads_rad_s)
 
     def hit(self, point: str, force, contact_s: float = 0.0, at_s: float = 0.0) -> Hit:
         """Queue a hammer hit (at ``at_s`` s of simulation time; 0 or past: the next sample)."""
@@ -385,6 +462,7 @@ class Rig:
         return int(self.stepper.sample)
 
     def step(self, n: int) -> Step:
+        self._follow_profile(int(n))
         hits, self.hits = self.hits, []
         b = self.stepper.step(int(n), hammer=hits)
         ch = b.channels()
@@ -414,14 +492,15 @@ class Rig:
             "imu_decimation": self.imu_decimation, "imu_rate_hz": self.fs / self.imu_decimation,
             "speed_rad_s": self.stepper.speed, "torque_n_m": self.stepper.torque,
             "bodies": {k: {"ratio": v} for k, v in self.ratios.items()},
-            "sensors": {s.name: {"point": s.point,
+            "sensors": {s.name: {**self.acc[s.name].describe(),
                                  "node": points.resolve(self.model, s.point).node,
-                                 "axes": s.axes, "sensitivity_v_per_m_s2": s.sensitivity,
-                                 "unit": self.acc[s.name].unit,
-                                 "noise_density": s.noise_density,
-                                 "noise_std_m_s2": self.acc[s.name].std,
-                                 "bandwidth_hz": s.bandwidth_hz} for s in self.sensors},
+                                 "sensitivity_v_per_m_s2": s.volts_per_m_s2}
+                        for s in self.sensors},
             "channels": ["sample_index", "time", *self._channel_names()],
+            "faults": self.fault_state()["faults"],
+            "profile": None if self.profile is None else self.profile.to_dict(),
+            "tacho": {"column": "tacho", "volts": TACHO_V, "width_rad": TACHO_WIDTH,
+                      "edge": "pinion angle 2 pi k"},
             "limits": {"speed_rad_s": SPEED_RANGE, "torque_n_m": TORQUE_RANGE,
                        "hammer_peak_n": PEAK_RANGE, "hammer_contact_s": CONTACT_RANGE},
             "stepper": self.stepper.info(),
@@ -432,12 +511,12 @@ class Rig:
     def _channel_names(self) -> list:
         if not hasattr(self, "_names"):
             st = self.stepper.state()
-            saved = ([(a.zi, a.rng.bit_generator.state) for a in self.acc.values()],
+            saved = ([a.get_state() for a in self.acc.values()],
                      [(d.zi, d.phase) for d in self.down.values()])
             self._names = list(self.step(1).columns)
             self.stepper.restore(st)
-            for a, (zi, rs) in zip(self.acc.values(), saved[0]):
-                a.zi, a.rng.bit_generator.state = zi, rs
+            for a, state in zip(self.acc.values(), saved[0]):
+                a.set_state(state)
             for d, (zi, ph) in zip(self.down.values(), saved[1]):
                 d.zi, d.phase = zi, ph
         return self._names

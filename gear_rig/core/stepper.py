@@ -565,7 +565,7 @@ class ModalIntegrator:
         m = np.cumsum([0] + [b.m for b in self.bodies])
         self.moff = m
         self.step_index, self.anchor = 0, (0, 0.0)
-        self.speed = self.torque = None
+        self.speed = self.torque = self.model_speed = self.load_speed = None
         self.xi = np.zeros(0, dtype=complex)
         self.w = np.zeros(0)
         self.F = 0.0
@@ -627,21 +627,45 @@ class ModalIntegrator:
         k0, th0 = self.anchor
         return th0 + self.speed * self.dt * (np.asarray(step, dtype=float) - k0)
 
-    def set_operating(self, speed: float, torque: float) -> None:
+    def set_operating(self, speed: float, torque: float, rebuild_rad_s: float = 0.0,
+                      loads_rad_s: float = 0.0) -> None:
+        """New operating point from the current step on.  The angle always follows ``speed``
+        (continuous: the anchor moves); the speed-dependent matrices (gyroscopic, spin
+        softening, the stationary-frame output map) are rebuilt only when ``speed`` is more
+        than ``rebuild_rad_s`` from the speed they were built at (``model_speed``; ~60 ms a
+        rebuild on instance 1), the constant loads (torque, centrifugal ~ speed^2) when the
+        torque changed or the speed moved more than ``loads_rad_s`` from ``load_speed``.
+        0, 0 (default): exact at every change.  Ramps (:mod:`gear_rig.core.profile`) use
+        tolerances so that a block-by-block staircase of speeds stays cheap."""
         speed, torque = float(speed), float(torque)
-        z = self._z() if self.speed is not None else None
-        if speed != self.speed:
-            if self.speed is not None:
-                self.anchor = (self.step_index, float(self.angle(self.step_index)))
-            self.speed = speed
-            self._build_speed(speed)
+        first = self.speed is None
+        if speed != self.speed and not first:
+            self.anchor = (self.step_index, float(self.angle(self.step_index)))
+        rebuild = first or abs(speed - self.model_speed) > rebuild_rad_s or \
+            (rebuild_rad_s == 0 and speed != self.model_speed)
+        loads = rebuild or torque != self.torque or abs(speed - self.load_speed) > loads_rad_s \
+            or (loads_rad_s == 0 and speed != self.load_speed)
+        z = self._z() if rebuild and not first else None
         self.speed, self.torque = speed, torque
-        self._build_loads()
+        if rebuild:
+            self.model_speed = speed
+            self._build_speed(speed)
+        if loads:
+            self.load_speed = speed
+            self._build_loads()
         if z is not None:
             self._set_z(z)
         elif self.xi.size == 0:
             self.xi = np.zeros(self.nc, dtype=complex)
             self.w = np.zeros(self.nr)
+
+    def set_mesh_modifier(self, mesh_modifier) -> None:
+        """Swap the fault hook (class docstring) from the current step on; its stiffness
+        factor is evaluated at the integrator's own time, its static excitation goes into
+        the constant mesh-deflection tables."""
+        self.mesh_modifier = mesh_modifier
+        if self.speed is not None:
+            self._build_loads()
 
     def _build_speed(self, speed):
         eq, dt = self.eq, self.dt
@@ -807,7 +831,7 @@ class ModalIntegrator:
 
     def _build_loads(self):
         """Constant-load inputs and static residual offsets for the current operating point."""
-        sp_, tq = self.speed, self.torque
+        sp_, tq = self.load_speed, self.torque
         s2 = sp_ * sp_
         dc, dR, d0 = [], [], []
         out = self.eq.outputs
@@ -1071,16 +1095,18 @@ class ModalIntegrator:
     def get_state(self) -> dict:
         return {"xi": self.xi.copy(), "w": self.w.copy(), "F": self.F,
                 "step_index": self.step_index, "anchor": tuple(self.anchor),
-                "speed": self.speed, "torque": self.torque}
+                "speed": self.speed, "torque": self.torque, "model_speed": self.model_speed,
+                "load_speed": self.load_speed}
 
     def set_state(self, s: dict) -> None:
-        if s["speed"] != self.speed:
-            self.speed = None
-            self.xi = np.zeros(0, dtype=complex)
-            self.set_operating(s["speed"], s["torque"])
-        elif s["torque"] != self.torque:
-            self.torque = s["torque"]
+        if s["model_speed"] != self.model_speed:
+            self.model_speed = s["model_speed"]
+            self._build_speed(self.model_speed)
+            self.load_speed = None
+        if s["torque"] != self.torque or s["load_speed"] != self.load_speed:
+            self.torque, self.load_speed = s["torque"], s["load_speed"]
             self._build_loads()
+        self.speed = s["speed"]
         self.step_index = int(s["step_index"])
         self.anchor = tuple(s["anchor"])
         self.xi = np.array(s["xi"], dtype=complex)
@@ -1260,16 +1286,24 @@ class Stepper:
         return self.sample / self.sample_rate
 
     def set_operating(self, speed: float | None = None, power: float | None = None,
-                      torque: float | None = None) -> None:
+                      torque: float | None = None, rebuild_rad_s: float = 0.0,
+                      loads_rad_s: float = 0.0) -> None:
         """Change the pinion speed (rad/s) and/or the load (``power`` W or input ``torque``
-        N m) from the next sample on; the torque is kept when only the speed changes."""
+        N m) from the next sample on; the torque is kept when only the speed changes.
+        ``rebuild_rad_s``, ``loads_rad_s``: see :meth:`ModalIntegrator.set_operating` (the
+        reference integrator is always exact)."""
         sp_ = self.speed_ if speed is None else float(speed)
         if sp_ < 0:
             raise ModelError(f"speed: {speed!r} is not allowed; allowed: >= 0 rad/s")
         tq = self.torque_ if (power is None and torque is None) else \
             self._torque(sp_, power, torque, None)
+        if (sp_, tq) == (self.speed_, self.torque_):
+            return
         self.speed_, self.torque_ = sp_, tq
-        self.integ.set_operating(sp_, tq)
+        if isinstance(self.integ, ModalIntegrator):
+            self.integ.set_operating(sp_, tq, rebuild_rad_s, loads_rad_s)
+        else:
+            self.integ.set_operating(sp_, tq)
 
     def reset(self, speed: float | None = None, power: float | None = None,
               torque: float | None = None) -> None:

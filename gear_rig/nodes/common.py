@@ -6,6 +6,7 @@ clean path (so a recorder closes its bag).
 """
 from __future__ import annotations
 
+import json
 import math
 import signal
 import sys
@@ -62,6 +63,20 @@ def finite(value) -> bool:
         return math.isfinite(float(value))
     except (TypeError, ValueError):
         return False
+
+
+def json_list(node, name: str, text: str) -> list:
+    """A JSON list parameter (e.g. ``faults``); :class:`ConfigError` naming it otherwise."""
+    from gear_rig.core.errors import ConfigError
+    try:
+        v = json.loads(text or "[]")
+    except ValueError as exc:
+        raise ConfigError(f"{name}: {text[:80]!r} is not allowed; allowed: a JSON list "
+                          f"({exc})") from None
+    if not isinstance(v, list) or not all(isinstance(x, dict) for x in v):
+        raise ConfigError(f"{name}: {text[:80]!r} is not allowed; allowed: a JSON list of "
+                          f"objects")
+    return v
 
 
 def reject(node, field: str, value, allowed: str) -> None:

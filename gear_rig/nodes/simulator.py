@@ -1,7 +1,7 @@
 """Simulator node: steps a rig scenario (:class:`gear_rig.core.rig.Rig`) paced by the wall clock
 and publishes the topics of docs/ros_interface.md (``daq/blocks``, ``accel/<sensor>``,
-``joint_states``, ``/clock``, ``diagnostics``, ``rig/info``); takes ``hammer/impact``,
-``command/speed`` and ``command/torque``.
+``joint_states``, ``/clock``, ``diagnostics``, ``rig/info``, ``fault/state``); takes
+``hammer/impact``, ``command/speed``, ``command/torque`` and ``fault/inject``.
 
     python -m gear_rig.nodes.simulator --ros-args --params-file config/rig_running.yaml
 """
@@ -83,8 +83,20 @@ class Simulator(Node):
                   0.0, 1e3, read_only=True),
                 d(p + "noise_density", float(s0.noise_density), "(m/s^2)/sqrt(Hz)", 0.0, 1e3,
                   read_only=True),
-                d(p + "bandwidth_hz", float(s0.bandwidth_hz), "low-pass (Hz); 0: none", 0.0,
-                  0.5 * fs, read_only=True)))
+                d(p + "bandwidth_hz", float(s0.bandwidth_hz), "anti-aliasing low-pass (Hz); "
+                  "0: none", 0.0, 0.5 * fs, read_only=True),
+                d(p + "sensitivity_mv_per_g", float(s0.sensitivity_mv_per_g), "mV/g (data-sheet "
+                  "form of sensitivity; give one of the two)", 0.0, 1e6, read_only=True),
+                d(p + "mounting_hz", float(s0.mounting_hz), "mounting resonance (Hz); 0: none",
+                  0.0, 0.5 * fs, read_only=True),
+                d(p + "mounting_q", float(s0.mounting_q), "mounting resonance Q", 1e-3, 1e4,
+                  read_only=True),
+                d(p + "aa_order", int(s0.aa_order), "anti-aliasing Butterworth order", 1, 12,
+                  read_only=True),
+                d(p + "adc_range", float(s0.adc_range), "ADC full scale +- (output unit); 0: "
+                  "no ADC", 0.0, 1e6, read_only=True),
+                d(p + "adc_bits", int(s0.adc_bits), "ADC resolution (bits)", 8, 32,
+                  read_only=True)))
         alpha = d("damping_alpha", -1.0, "Rayleigh alpha (1/s); < 0: the preset's / default",
                   -1.0, 1e9, read_only=True)
         beta = d("damping_beta", -1.0, "Rayleigh beta (s); < 0: the preset's / default",
@@ -92,13 +104,20 @@ class Simulator(Node):
         if alpha >= 0 or beta >= 0:
             from dataclasses import replace
             scn = replace(scn, damping=(max(alpha, 0.0), max(beta, 0.0)))
+        fault_specs = common.json_list(self, "faults", d(
+            "faults", "[]", "faults at start: JSON list of gear_rig.core.faults specs, e.g. "
+            '[{"type": "tooth_crack", "tooth": 3, "depth": 0.2, "onset_s": 10, '
+            '"growth_per_s": 0.01}]', read_only=True))
+        profile = d("profile", "", "operating profile YAML (gear_rig.core.profile); '' none",
+                    read_only=True)
         log = self.get_logger()
         log.info(f"building scenario {name!r} ({kind}) ...")
         t = time.monotonic()
         self.rig = rig_mod.Rig(scn, kind, preset=preset or None,
                                overrides=[o for o in overrides.split(";") if o.strip()],
                                sample_rate=fs, speed=speed, torque=torque, sensors=sensors,
-                               seed=seed, imu_decimation=dec, cutoff_hz=cutoff)
+                               seed=seed, imu_decimation=dec, cutoff_hz=cutoff,
+                               faults=fault_specs, profile=profile or None)
         info = self.rig.info(self.block)                 # steps one sample: numba warm-up
         log.info(f"ready in {time.monotonic() - t:.1f} s: {len(info['channels'])} columns, "
                  f"{fs:g} Hz, blocks of {self.block}")
@@ -116,7 +135,10 @@ class Simulator(Node):
         self.create_subscription(WrenchStamped, "hammer/impact", self._on_hit, rq)
         self.create_subscription(Float64, "command/speed", self._on_speed, rq)
         self.create_subscription(Float64, "command/torque", self._on_torque, rq)
+        self.create_subscription(String, "fault/inject", self._on_fault, rq)
+        self.pub_fault = self.create_publisher(String, "fault/state", common.latched_qos())
         self.pub_info.publish(String(data=json.dumps(info)))
+        self._publish_faults()
         self.var = {s.name: [self.rig.acc[s.name].std ** 2 if a in s.axes else -1.0
                              for a in "xyz"] for s in sensors}
         self.step_time = 0.0
@@ -167,13 +189,21 @@ class Simulator(Node):
         self.pub_clock.publish(Clock(clock=stamp))
         self.step_time += time.perf_counter() - t
 
+    def _publish_faults(self) -> None:
+        """Ground truth (``fault/state``): at start, on each injection, and with diagnostics
+        while a fault grows."""
+        self.pub_fault.publish(String(data=json.dumps(self.rig.fault_state())))
+
     def _diagnostics(self) -> None:
+        if any(getattr(f, "growth_per_s", 0.0) for f in self.rig.faults.faults):
+            self._publish_faults()
         st = self.pacer.stats()
         window = self.pacer.window()
         st.update({"lag_window_max_s": window, "sample_index": self.rig.sample_index,
                    "sim_time_s": self.rig.stepper.time,
                    "speed_rad_s": self.rig.stepper.speed, "torque_n_m": self.rig.stepper.torque,
-                   "step_time_mean_s": self.step_time / max(st["blocks"], 1)})
+                   "step_time_mean_s": self.step_time / max(st["blocks"], 1),
+                   **{f"clipped:{n}": a.clipped for n, a in self.rig.acc.items()}})
         level = DiagnosticStatus.OK
         msg = "running"
         if self.rtf > 0 and window > self.pacer.period_s:
@@ -213,6 +243,21 @@ class Simulator(Node):
             common.reject(self, f"command/{what}.data", value, str(exc))
         else:
             self.get_logger().info(f"{what} set to {value:g}")
+
+    def _on_fault(self, msg: String) -> None:
+        try:
+            spec = json.loads(msg.data)
+        except ValueError as exc:
+            common.reject(self, "fault/inject.data", msg.data[:80], f"a JSON fault spec ({exc})")
+            return
+        for one in spec if isinstance(spec, list) else [spec]:
+            try:
+                f = self.rig.inject(one)
+            except rig_mod.Rejected as exc:
+                self._reject(exc)
+                continue
+            self.get_logger().info(f"fault injected at t = {self.rig.stepper.time:.4f} s: {f}")
+        self._publish_faults()
 
     def _on_speed(self, msg: Float64) -> None:
         self._set("speed", msg.data)

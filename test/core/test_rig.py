@@ -162,3 +162,56 @@ def test_rig_steps_running_rgm():
     with pytest.raises(rig.Rejected, match="command/speed.data"):
         r.set_speed(-5.0)
     assert r.stepper.speed == 600.0
+
+
+# -- faults in the rig -----------------------------------------------------------------------
+def _dte(r, blocks):
+    return np.concatenate([r.step(512).columns["dte"] for _ in range(blocks)])
+
+
+def test_injected_crack_changes_the_physics_from_its_onset_and_is_the_ground_truth():
+    kw = dict(cutoff_hz=5000.0, seed=3)
+    healthy, cracked = (rig.Rig("running", "rgm", **kw) for _ in range(2))
+    a0, b0 = _dte(healthy, 10), _dte(cracked, 10)
+    np.testing.assert_array_equal(a0, b0)                    # same seed: the same run
+    f = cracked.inject({"type": "tooth_crack", "tooth": 5, "depth": 0.6})
+    assert f.onset_s == pytest.approx(10 * 512 / FS)          # no onset given: from now
+    a1, b1 = _dte(healthy, 20), _dte(cracked, 20)
+    assert np.max(np.abs(b1 - a1)) > 0.02 * np.ptp(a1)
+    st = cracked.fault_state()
+    (g,) = st["faults"]
+    assert g["type"] == "tooth_crack" and g["active"] and g["severity"] == 0.6
+    assert g["stiffness_loss"] == pytest.approx(0.3) and st["time"] == 30 * 512 / FS
+    assert cracked.info()["faults"][0]["tooth"] == 5
+    assert healthy.fault_state()["faults"] == []
+
+
+def test_growing_crack_at_start_and_bad_injections_rejected():
+    r = rig.Rig("running", "rgm", cutoff_hz=5000.0, faults=[
+        {"type": "tooth_crack", "tooth": 1, "depth": 0.1, "onset_s": 0.05,
+         "growth_per_s": 2.0}])
+    assert r.fault_state()["faults"][0]["severity"] == 0.0     # before the onset
+    _dte(r, 10)                                               # 0.1 s
+    assert r.fault_state()["faults"][0]["severity"] == pytest.approx(0.1 + 2.0 * 0.05)
+    for spec, fld in [({"type": "crack"}, "fault"), (3, "fault"),
+                      ({"type": "tooth_crack", "tooth": 1, "depth": 2.0}, "fault"),
+                      ({"type": "bearing_loss", "body": "pinion", "at": "start",
+                        "factor": 0.5}, "fault.type")]:
+        with pytest.raises(rig.Rejected) as e:
+            r.inject(spec)
+        assert e.value.field == fld
+    assert "depth" in str(pytest.raises(rig.Rejected, r.inject, {
+        "type": "tooth_crack", "tooth": 1, "depth": 2.0}).value)
+    assert len(r.faults.faults) == 1                          # nothing half-added
+
+
+def test_bearing_loss_at_start_softens_the_model():
+    base = rig.Rig("running", "rgm", cutoff_hz=5000.0)
+    soft = rig.Rig("running", "rgm", cutoff_hz=5000.0, faults=[
+        {"type": "bearing_loss", "body": "pinion", "at": "start", "factor": 0.2}])
+    sup = lambda r: next(s for s in r.model.config.pinion.supports if s.at == "start")  # noqa
+    assert sup(soft).k_uy == pytest.approx(0.2 * sup(base).k_uy)
+    assert soft.fault_state()["faults"][0]["severity"] == pytest.approx(0.8)
+    with pytest.raises(ConfigError, match="BearingLoss.at"):
+        rig.Rig("running", "rgm", faults=[{"type": "bearing_loss", "body": "pinion",
+                                           "at": "middle", "factor": 0.5}])

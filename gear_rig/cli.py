@@ -309,6 +309,53 @@ def _add_rig_commands(sub) -> None:
     c.add_argument("bag", metavar="DIR", help="rosbag2 directory (metadata.yaml + .mcap)")
     c.add_argument("--json", action="store_true", help="print one JSON object (ok, figures)")
     c.set_defaults(func=_cmd_bag_check)
+    d = sub.add_parser("dataset", help="N recorded runs of a scenario, faster than real time, "
+                                       "with a manifest (parameters, seeds, fault truth)")
+    d.add_argument("--scenario", default="running", help="rig scenario (default running)")
+    d.add_argument("--runs", type=int, default=1, help="number of runs (bags)")
+    d.add_argument("--out", required=True, metavar="DIR", help="new or empty directory")
+    d.add_argument("--duration", type=float, default=10.0, help="seconds per run (default 10)")
+    d.add_argument("--seed", type=int, default=0, help="run i has seed SEED + i (default 0)")
+    d.add_argument("--workers", type=int, default=2, help="processes (default 2: both cores)")
+    d.add_argument("--model", default="elastic", help=MODEL_HELP)
+    d.add_argument("--cutoff-hz", type=float, default=None,
+                   help="modal cut-off of the reduced model (default 25 kHz)")
+    d.add_argument("--fault", action="append", default=[], metavar="JSON",
+                   help='a fault of every run, e.g. \'{"type": "tooth_crack", "tooth": 3, '
+                        '"depth": 0.3, "onset_s": 2, "growth_per_s": 0.05}\'; repeatable')
+    d.add_argument("--profile", default=None, metavar="YAML", help="operating profile file")
+    d.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=SPEC",
+                   help="vary per run: speed, torque, fault.<i>.<field> or a configuration "
+                        "path; SPEC V, V1,V2,... (cycled) or LO:HI (uniform, seeded)")
+    d.set_defaults(func=_cmd_dataset)
+
+
+def _cmd_dataset(args) -> int:
+    from . import dataset
+    from .core.errors import ConfigError
+    from .core.profile import Profile
+    faults = []
+    for i, text in enumerate(args.fault):
+        try:
+            faults.append(json.loads(text))
+        except ValueError as exc:
+            raise ConfigError(f"--fault {i}: {text[:80]!r} is not allowed; allowed: a JSON "
+                              f"object ({exc})") from None
+    prof = Profile.load(args.profile).to_dict() if args.profile else None
+    runs = dataset.plan(args.scenario, args.runs, args.duration, args.seed, args.model,
+                        dataset.parse_set(args.sets), faults, prof, args.cutoff_hz)
+    if args.workers < 1:
+        raise ConfigError(f"--workers: {args.workers!r} is not allowed; allowed: >= 1")
+
+    def show(e):
+        print(f"{e['bag']}: {e['sim_s']:.1f} s in {e['wall_s']:.1f} s "
+              f"({e['real_time_factor']:.1f}x real time, model {e['build_s']:.1f} s), "
+              f"peak RSS {e['peak_rss_mib']:.0f} MiB, params {e['params']}", flush=True)
+    man = dataset.generate(runs, args.out, args.workers, progress=show)
+    print(f"{len(man['runs'])} runs, {man['sim_s']:.1f} s of data in {man['wall_s']:.1f} s "
+          f"({man['aggregate_real_time_factor']:.1f}x real time overall, {man['workers']} "
+          f"workers); manifest: {args.out}/manifest.json")
+    return 0
 
 
 def _cmd_bag_check(args) -> int:

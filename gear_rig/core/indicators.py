@@ -60,8 +60,9 @@ def tsa(signal, angle, teeth=None, samples_per_rev=None, revs=None) -> Tsa:
 
     ``samples_per_rev`` ``S``: default the power of two >= the input's samples per revolution
     (so the resampling does not decimate).  ``teeth`` (optional): the mesh order; it must lie
-    below the order-domain Nyquist ``S / 2``.  Linear interpolation attenuates content near the
-    input's Nyquist (a sine at ``f / fs = 0.1`` by ~3 % at worst).
+    below the order-domain Nyquist ``S / 2``.  Linear interpolation attenuates content towards the
+    input's Nyquist: the mean gain on a sine of ``w = 2 pi f / fs`` rad per input sample is
+    ``2 (1 - cos w) / w^2`` (0.967 at ``f / fs = 0.1``, 0.94 at 0.14).
     """
     x = np.asarray(signal, dtype=float)
     a = np.asarray(angle, dtype=float)

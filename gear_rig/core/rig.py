@@ -321,14 +321,18 @@ class Step:
 
 
 class Rig:
-    """A scenario built and ready to step (construction takes seconds: the modal reduction)."""
+    """A scenario built and ready to step (construction takes seconds: the modal reduction).
+    ``model`` / ``stepper``: re-use those of an earlier rig of the same preset, overrides,
+    bearing faults, sample rate and sensor points (the stepper is reset to this rig's operating
+    point, faults and time 0; its reduced bases are those it was built with)."""
 
     def __init__(self, scn: Scenario | str = "running", kind: str = "elastic", *,
                  preset: str | None = None, overrides=(), sample_rate: float | None = None,
                  speed: float | None = None, power: float | None = None,
                  torque: float | None = None, sensors=None, seed: int = 0,
                  imu_decimation: int = 50, cutoff_hz: float | None = None,
-                 faults=(), profile: Profile | dict | str | None = None):
+                 faults=(), profile: Profile | dict | str | None = None, model=None,
+                 stepper=None):
         scn = scenario(scn) if isinstance(scn, str) else scn
         if preset:
             scn = replace(scn, preset=preset)
@@ -349,7 +353,7 @@ class Rig:
         losses = [f for f in flist if isinstance(f, faults_mod.BearingLoss)]
         if losses:
             cfg = faults_mod.apply_bearing_loss(cfg, *losses)
-        self.model = model_mod.build(cfg, kind)
+        self.model = model_mod.build(cfg, kind) if model is None else model
         self.faults = faults_mod.FaultSet.from_model(self.model, flist)
         for s in self.sensors:
             s.check(self.fs)
@@ -376,10 +380,16 @@ class Rig:
             op["torque"] = scn.torque
         elif scn.power is not None:
             op["power"] = scn.power
-        self.stepper = Stepper(self.model, sample_rate=self.fs, speed=sp_, damping=scn.damping,
-                               sensors=extra or None, seed=seed,
-                               cutoff_hz=cutoff_hz or DEFAULT_CUTOFF_HZ,
-                               mesh_modifier=None if self.faults.empty else self.faults, **op)
+        mm = None if self.faults.empty else self.faults
+        if stepper is None:
+            self.stepper = Stepper(self.model, sample_rate=self.fs, speed=sp_,
+                                   damping=scn.damping, sensors=extra or None, seed=seed,
+                                   cutoff_hz=cutoff_hz or DEFAULT_CUTOFF_HZ, mesh_modifier=mm,
+                                   **op)
+        else:                 # a stepper of this model, sensors and rate (a dataset's runs):
+            self.stepper = stepper          # its reduced bases kept, restarted from rest here
+            stepper.integ.set_mesh_modifier(mm)
+            stepper.reset(speed=sp_, **op)
         self.ratios = {b.name: float(b.ratio) for b in self.stepper.eq.bodies}
         self.acc = {s.name: Accelerometer(s, self.fs, seed=seed + 1 + k)
                     for k, s in enumerate(self.sensors)}

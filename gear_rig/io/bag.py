@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Message, Schema
@@ -145,6 +146,7 @@ class BagWriter:
         self.counts: dict[str, int] = {}
         self.msgtypes: dict[str, str] = {}
         self._conns: dict[str, Any] = {}
+        self._block_cdr: dict[str, tuple] = {}   # topic -> (key, CDR bytes, data offset, size)
         self._writer: Writer | None = Writer(self.path, version=8,
                                              storage_plugin=StoragePlugin.MCAP)
         self._writer.set_custom_data("gear_rig.block_encoding", BLOCK_ENCODING)
@@ -231,10 +233,24 @@ class BagWriter:
         self.write_raw(topic, t_ns, self.typestore.serialize_cdr(msg, msgtype))
 
     def write_block(self, topic: str, block: Block, t_ns: int | None = None) -> None:
-        """Write ``block`` as PointCloud2 (log time defaults to the block's stamp)."""
-        msg = to_msg(block, **rosbags_factories(self.typestore))
-        self.write_raw(topic, block.stamp_ns if t_ns is None else t_ns,
-                       self.typestore.serialize_cdr(msg, POINTCLOUD2))
+        """Write ``block`` as PointCloud2 (log time defaults to the block's stamp).  Blocks of
+        the same columns, length and frame as the previous one on the topic re-use its CDR
+        bytes: only the stamp and the data are packed in (what ``serialize_cdr`` gives)."""
+        key = (tuple(block.names), block.n, block.frame_id)
+        tpl = self._block_cdr.get(topic)
+        if tpl is None or tpl[0] != key:
+            msg = to_msg(block, **rosbags_factories(self.typestore))
+            data = bytes(self.typestore.serialize_cdr(msg, POINTCLOUD2))
+            n_data = 8 * len(key[0]) * block.n
+            self._block_cdr[topic] = (key, data, len(data) - 1 - n_data, n_data)
+        else:
+            _, tpl_data, off, n_data = tpl
+            buf = bytearray(tpl_data)
+            sec, nanosec = divmod(block.stamp_ns, 1_000_000_000)
+            struct.pack_into("<iI", buf, 4, sec, nanosec)
+            buf[off:off + n_data] = np.ascontiguousarray(block.table(), dtype="<f8").tobytes()
+            data = bytes(buf)
+        self.write_raw(topic, block.stamp_ns if t_ns is None else t_ns, data)
 
     def _maybe_close_chunk(self) -> None:
         if not self._chunk_control:

@@ -328,6 +328,9 @@ def _check_running(st: Stitched, info: dict, prob: list) -> dict | None:
     sp = float(info.get("speed_rad_s") or 0.0)
     torque = float(info.get("torque_n_m") or 0.0)
     out: dict[str, Any] = {"speed_rad_s": sp, "torque_n_m": torque}
+    if info.get("faults"):
+        out["faults"] = [f.get("type") for f in info["faults"]]
+        return out                       # a faulty pair: the healthy sweep point does not apply
     if speed is not None and len(speed) and float(np.ptp(speed)) > 1e-9 * max(abs(sp), 1.0):
         prob.append(f"running: speed not constant ({speed.min():.6g}..{speed.max():.6g} rad/s:"
                     f" commanded during the recording); DTE not compared")
@@ -402,6 +405,9 @@ def format_report(report: dict) -> str:
                      f"max relative difference {d if d is None else f'{d:.3g}'}")
         lines.append(mode_table(o["modes"]))
     run = r.get("running")
+    if run and run.get("faults"):
+        lines.append(f"running: faults {', '.join(run['faults'])}: DTE not compared with the "
+                     f"healthy sweep point")
     if run and "dte_rms_m" in run:
         lines.append(f"running: {run['speed_rad_s']:g} rad/s, {run['torque_n_m']:g} N m, mesh "
                      f"{run['mesh_frequency_hz']:.1f} Hz: DTE RMS {run['dte_rms_m']:.5g} m over "

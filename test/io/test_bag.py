@@ -328,3 +328,19 @@ def test_recover_file_killed_before_anything_reached_the_disk(tmp_path):
     (tmp_path / "junk.mcap").write_bytes(b"not an mcap file")
     with pytest.raises(ValueError, match="bad magic"):
         recover(tmp_path / "junk.mcap")
+
+
+def test_repeated_blocks_are_packed_as_serialize_cdr_would(tmp_path):
+    """write_block's template path (same columns and length) gives the bytes of a full
+    serialize_cdr, for later blocks and after a change of length or columns."""
+    from gear_rig.io.blocks import rosbags_factories, to_msg
+    ts = jazzy_typestore()
+    blocks = [daq_block(0), daq_block(1), daq_block(3), daq_block(10, n=100), daq_block(5),
+              make_block(2000, 2000 / FS, FS, {"dte": np.arange(N) * 1e-9})]   # time order
+    with BagWriter(tmp_path / "b", {DAQ: POINTCLOUD2}, typestore=ts) as w:
+        for b in blocks:
+            w.write_block(DAQ, b)
+    got = [bytes(d) for _, d in read_messages(tmp_path / "b", DAQ, raw=True)]
+    want = [bytes(ts.serialize_cdr(to_msg(b, **rosbags_factories(ts)), POINTCLOUD2))
+            for b in blocks]
+    assert got == want

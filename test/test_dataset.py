@@ -1,0 +1,97 @@
+"""gear-rig dataset: plan validation, reproducible bags, manifest with the fault ground truth."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from gear_rig import dataset
+from gear_rig.core.errors import ConfigError, Rejected
+from gear_rig.io import read_blocks, read_messages
+
+CRACK = {"type": "tooth_crack", "tooth": 3, "depth": 0.2, "onset_s": 0.1, "growth_per_s": 1.0}
+KW = dict(model="rgm", cutoff_hz=5000.0)
+
+
+def test_parse_set_and_plan_draws():
+    sets = dataset.parse_set(["speed=300,400", "fault.0.depth=0.1:0.5", "torque=80"])
+    runs = dataset.plan("running", 4, 0.2, seed=7, sets=sets, faults=[CRACK], **KW)
+    assert [r.speed for r in runs] == [300, 400, 300, 400]
+    assert [r.seed for r in runs] == [7, 8, 9, 10] and all(r.torque == 80 for r in runs)
+    depths = [r.faults[0]["depth"] for r in runs]
+    assert all(0.1 <= d <= 0.5 for d in depths) and len(set(depths)) == 4
+    again = dataset.plan("running", 4, 0.2, seed=7, sets=sets, faults=[CRACK], **KW)
+    assert [r.faults[0]["depth"] for r in again] == depths          # draws follow the seed
+    assert CRACK["depth"] == 0.2                                     # the caller's spec intact
+
+
+@pytest.mark.parametrize("sets, faults, match", [
+    (["speed"], [], r"--set: 'speed'"),
+    (["speed=fast"], [], r"--set speed"),
+    (["speed=5:1"], [], r"--set speed"),
+    (["fault.1.depth=0.2"], [CRACK], r"fault\.<i>\.<field> with i < 1"),
+    (["fault.0.depth=3"], [CRACK], r"run 0: faults\.0\.depth"),
+    ([], [{"tooth": 1}], r"--fault 0"),
+])
+def test_bad_plans_name_the_parameter(sets, faults, match):
+    with pytest.raises(ConfigError, match=match):
+        dataset.plan("running", 2, 0.2, sets=dataset.parse_set(sets), faults=faults, **KW)
+
+
+def test_bad_speed_and_runs():
+    with pytest.raises(Rejected, match="--set speed"):
+        dataset.plan("running", 1, 0.2, sets=dataset.parse_set(["speed=-3"]), **KW)
+    with pytest.raises(ConfigError, match="--runs"):
+        dataset.plan("running", 0, 0.2, **KW)
+    with pytest.raises(ConfigError, match="scenario"):
+        dataset.plan("runing", 1, 0.2, **KW)
+
+
+def test_same_seed_same_bag_whatever_ran_before(tmp_path):
+    runs = dataset.plan("running", 2, 0.3, seed=11, faults=[CRACK],
+                        sets=dataset.parse_set(["speed=400,450"]), **KW)
+    a = dataset.run_one(runs[0], str(tmp_path / "a"))
+    dataset.run_one(runs[1], str(tmp_path / "a"))        # the worker's stepper moves on ...
+    b = dataset.run_one(runs[0], str(tmp_path / "b"))    # ... and is reset for this one
+    assert a["sha256"] == b["sha256"]
+    other = dataset.plan("running", 1, 0.3, seed=12, faults=[CRACK],
+                         sets=dataset.parse_set(["speed=400"]), **KW)[0]
+    assert dataset.run_one(other, str(tmp_path / "c"))["sha256"] != a["sha256"]
+
+
+def test_generate_writes_bags_and_manifest(tmp_path):
+    runs = dataset.plan("running", 2, 1.2, seed=0, faults=[{**CRACK, "growth_per_s": 0.5}],
+                        **KW)
+    man = dataset.generate(runs, tmp_path / "ds", workers=2)
+    assert [e["run"] for e in man["runs"]] == [0, 1]
+    assert len({e["worker_pid"] for e in man["runs"]}) == 2         # both cores used
+    e = man["runs"][0]
+    truth = e["fault_truth"]
+    assert truth[0]["faults"][0]["severity"] == 0.0                  # before the onset
+    t_last = truth[-1]["time"]
+    assert t_last >= 1.0 and truth[-1]["faults"][0]["severity"] == pytest.approx(
+        0.2 + 0.5 * (t_last - 0.1))
+    disk = json.loads((tmp_path / "ds" / "manifest.json").read_text())
+    assert disk["runs"][1]["sha256"] == man["runs"][1]["sha256"]
+    assert (tmp_path / "ds" / "manifest.csv").read_text().count("\n") == 3
+    bag = tmp_path / "ds" / "run_0000"
+    st = read_blocks(bag, "/gear_rig/daq/blocks")
+    n = int(round(1.2 * 51200 / 512)) * 512
+    assert len(st) == n and st.n_missing == 0
+    tach = st.channels["tacho"]
+    revs = st.channels["pinion_angle"][-1] / (2 * np.pi)
+    assert np.sum(np.diff(tach) > 0) == int(revs)
+    states = [json.loads(m.data) for _, m in read_messages(bag, "/gear_rig/fault/state")]
+    assert states[-1] == truth[-1]
+    with pytest.raises(ConfigError, match="--out"):                 # nothing overwritten
+        dataset.generate(runs, tmp_path / "ds", workers=1)
+
+
+def test_cli_error_is_one_line(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "gear_rig.cli", "dataset", "--out",
+                          str(tmp_path / "x"), "--set", "speed=fast"], capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 2 and out.stderr.count("\n") == 1
+    assert "--set speed" in out.stderr and "Traceback" not in out.stderr
+    assert not (tmp_path / "x").exists()

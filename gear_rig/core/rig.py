@@ -399,9 +399,45 @@ class Rig:
         self.node_cache: dict = {}
 
     # -- commands ----------------------------------------------------------------------------
+    estopped = False
+
+    def _armed(self, field_: str, value) -> None:
+        if self.estopped:
+            raise Rejected(field_, value, "no speed or torque commands while the emergency "
+                           "stop is engaged (command/estop false re-arms)")
+
+    def command_speed(self, value, rate: float = 0.0) -> float:
+        """Speed set-point (rad/s) as a drive follows it: a ramp from the current speed at
+        ``rate`` rad/s^2 (0: a step at the next block); ends a profile's speed track."""
+        v = check_speed(value)
+        self._armed("command/speed.data", value)
+        if rate <= 0:
+            return self.set_speed(v)
+        t0, v0 = self.stepper.time, self.stepper.speed
+        track = ((t0, v0), (t0 + abs(v - v0) / rate, v))
+        p = self.profile or Profile()
+        self.profile = replace(p, speed=track)
+        return v
+
+    def estop(self, decel: float) -> None:
+        """Emergency stop: the input torque off at once, the pair braked to rest at ``decel``
+        rad/s^2 (the spin-down is simulated); speed and torque commands are refused until
+        :meth:`rearm`."""
+        if not (math.isfinite(decel) and decel > 0):
+            raise Rejected("estop_decel_rad_s2", decel, "> 0 rad/s^2")
+        t0, v0 = self.stepper.time, self.stepper.speed
+        p = self.profile or Profile()
+        self.profile = replace(p, speed=((t0, v0), (t0 + v0 / decel, 0.0)), torque=((t0, 0.0),))
+        self.estopped = True
+
+    def rearm(self) -> None:
+        """Release the emergency stop (the pair stays where it is: at rest once braked)."""
+        self.estopped = False
+
     def set_speed(self, value) -> float:
         """Speed set-point (rad/s) from the next block on; ends a profile's speed track."""
         v = check_speed(value)
+        self._armed("command/speed.data", value)
         if self.profile is not None and self.profile.speed:
             self.profile = replace(self.profile, speed=())
         self.stepper.set_operating(speed=v)
@@ -410,6 +446,7 @@ class Rig:
     def set_torque(self, value) -> float:
         """Input torque (N m) from the next block on; ends a profile's torque track."""
         v = check_torque(value)
+        self._armed("command/torque.data", value)
         if self.profile is not None and self.profile.torque:
             self.profile = replace(self.profile, torque=())
         self.stepper.set_operating(torque=v)

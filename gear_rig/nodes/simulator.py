@@ -1,7 +1,8 @@
 """Simulator node: steps a rig scenario (:class:`gear_rig.core.rig.Rig`) paced by the wall clock
 and publishes the topics of docs/ros_interface.md (``daq/blocks``, ``accel/<sensor>``,
 ``joint_states``, ``/clock``, ``diagnostics``, ``rig/info``, ``fault/state``); takes
-``hammer/impact``, ``command/speed``, ``command/torque`` and ``fault/inject``.
+``hammer/impact``, ``command/speed``, ``command/torque``, ``command/estop`` and
+``fault/inject``.
 
     python -m gear_rig.nodes.simulator --ros-args --params-file config/rig_running.yaml
 """
@@ -18,7 +19,7 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState, PointCloud2, PointField
-from std_msgs.msg import Float64, String
+from std_msgs.msg import Bool, Float64, String
 
 from gear_rig.core import rig as rig_mod
 from gear_rig.core.errors import GearRigError
@@ -65,6 +66,10 @@ class Simulator(Node):
                 1, 10000, read_only=True)
         cutoff = d("cutoff_hz", 25000.0, "modal cut-off of the reduced model (Hz)", 100.0,
                    1e6, read_only=True)
+        self.ramp = d("speed_ramp_rad_s2", 0.0, "command/speed: the drive's ramp rate "
+                      "(rad/s^2); 0: a step at the next block", 0.0, 1e6)
+        self.decel = d("estop_decel_rad_s2", 200.0, "command/estop: braking to rest at this "
+                       "rate (rad/s^2), input torque off", 1e-3, 1e6)
         self.max_lag = d("max_lag_s", 0.5, "lag (s) beyond which the clock slips (dropped "
                          "blocks)", 0.01, 60.0)
         diag = d("diagnostics_period_s", 1.0, "diagnostics period (s)", 0.05, 60.0)
@@ -136,6 +141,10 @@ class Simulator(Node):
         self.create_subscription(Float64, "command/speed", self._on_speed, rq)
         self.create_subscription(Float64, "command/torque", self._on_torque, rq)
         self.create_subscription(String, "fault/inject", self._on_fault, rq)
+        self.create_subscription(Bool, "command/estop", self._on_estop, rq)
+        self.pending: dict = {}                   # latest valid set-points, applied per tick
+        self.counts = {"commands": 0, "commands_rejected": 0, "commands_coalesced": 0}
+        self.rejections: dict = {}                # field -> count (log throttling)
         self.pub_fault = self.create_publisher(String, "fault/state", common.latched_qos())
         self.pub_info.publish(String(data=json.dumps(info)))
         self._publish_faults()
@@ -150,6 +159,7 @@ class Simulator(Node):
 
     # -- stepping ----------------------------------------------------------------------------
     def _tick(self) -> None:
+        self._apply_commands()
         now = time.monotonic()
         budget = now + (0.05 if self.rtf > 0 else 0.02)
         n = self.pacer.due(now)
@@ -203,11 +213,14 @@ class Simulator(Node):
                    "sim_time_s": self.rig.stepper.time,
                    "speed_rad_s": self.rig.stepper.speed, "torque_n_m": self.rig.stepper.torque,
                    "step_time_mean_s": self.step_time / max(st["blocks"], 1),
+                   "estop": self.rig.estopped, **self.counts,
                    **{f"clipped:{n}": a.clipped for n, a in self.rig.acc.items()}})
         level = DiagnosticStatus.OK
         msg = "running"
         if self.rtf > 0 and window > self.pacer.period_s:
             level, msg = DiagnosticStatus.WARN, "behind real time"
+        if self.rig.estopped:
+            level, msg = DiagnosticStatus.ERROR, "emergency stop"
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status = [DiagnosticStatus(
@@ -218,7 +231,12 @@ class Simulator(Node):
 
     # -- commands ----------------------------------------------------------------------------
     def _reject(self, exc: rig_mod.Rejected) -> None:
-        common.reject(self, exc.field, exc.value, exc.allowed)
+        """Warn (the first 20 of a field, then every 1000th with the count: a flooding node
+        cannot fill the log)."""
+        n = self.rejections[exc.field] = self.rejections.get(exc.field, 0) + 1
+        if n <= 20 or n % 1000 == 0:
+            common.reject(self, exc.field, exc.value, exc.allowed +
+                          (f" ({n} rejected so far)" if n > 20 else ""))
 
     def _on_hit(self, msg: WrenchStamped) -> None:
         f, st = msg.wrench.force, msg.header.stamp
@@ -235,14 +253,48 @@ class Simulator(Node):
                                f"contact {h.duration:.3g} s at t = {h.at:.6f} s")
 
     def _set(self, what: str, value) -> None:
+        """Validate a set-point now (a warning naming the field if refused); the latest valid
+        one is applied before the next block (a flood of commands costs one change)."""
+        self.counts["commands"] += 1
         try:
-            (self.rig.set_speed if what == "speed" else self.rig.set_torque)(value)
+            v = (rig_mod.check_speed if what == "speed" else rig_mod.check_torque)(value)
+            self.rig._armed(f"command/{what}.data", value)
         except rig_mod.Rejected as exc:
+            self.counts["commands_rejected"] += 1
             self._reject(exc)
-        except GearRigError as exc:
-            common.reject(self, f"command/{what}.data", value, str(exc))
-        else:
-            self.get_logger().info(f"{what} set to {value:g}")
+            return
+        if what in self.pending:
+            self.counts["commands_coalesced"] += 1
+        self.pending[what] = v
+
+    def _apply_commands(self) -> None:
+        pending, self.pending = self.pending, {}
+        for what, v in pending.items():
+            try:
+                if what == "speed":
+                    self.rig.command_speed(v, self.ramp)
+                else:
+                    self.rig.set_torque(v)
+            except rig_mod.Rejected as exc:
+                self._reject(exc)
+            except GearRigError as exc:
+                common.reject(self, f"command/{what}.data", v, str(exc))
+            else:
+                self.get_logger().info(f"{what} set to {v:g} at t = {self.rig.stepper.time:.4f}"
+                                       f" s" + (f" (ramp {self.ramp:g} rad/s^2)" if
+                                                what == "speed" and self.ramp else ""))
+
+    def _on_estop(self, msg: Bool) -> None:
+        self.counts["commands"] += 1
+        if msg.data and not self.rig.estopped:
+            self.pending = {}
+            self.rig.estop(self.decel)
+            self.get_logger().warning(f"EMERGENCY STOP at t = {self.rig.stepper.time:.4f} s: "
+                                      f"torque off, braking at {self.decel:g} rad/s^2")
+        elif not msg.data and self.rig.estopped:
+            self.rig.rearm()
+            self.get_logger().info(f"emergency stop released at t = "
+                                   f"{self.rig.stepper.time:.4f} s")
 
     def _on_fault(self, msg: String) -> None:
         try:

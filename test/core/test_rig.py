@@ -215,3 +215,28 @@ def test_bearing_loss_at_start_softens_the_model():
     with pytest.raises(ConfigError, match="BearingLoss.at"):
         rig.Rig("running", "rgm", faults=[{"type": "bearing_loss", "body": "pinion",
                                            "at": "middle", "factor": 0.5}])
+
+
+# -- closed loop -----------------------------------------------------------------------------
+def test_speed_ramp_and_emergency_stop_spin_the_pair_down():
+    r = rig.Rig("running", "rgm", cutoff_hz=5000.0)
+    r.command_speed(600.0, rate=1000.0)                       # 100 rad/s in 0.1 s
+    sp = np.concatenate([r.step(512).columns["speed"] for _ in range(20)])
+    assert sp[0] < 510 and sp[-1] == 600.0
+    assert np.all(np.diff(sp) >= 0) and np.max(np.diff(sp)) <= 1000.0 * 512 / FS + 1e-9
+    r.estop(2000.0)                                           # 600 rad/s -> 0 in 0.3 s
+    assert r.stepper.torque == 100.0                           # from the next block on
+    cols = [r.step(512).columns for _ in range(40)]
+    sp = np.concatenate([c["speed"] for c in cols])
+    assert r.stepper.torque == 0.0 and sp[-1] == 0.0 and np.all(np.diff(sp) <= 0)
+    assert abs(np.flatnonzero(sp == 0)[0] / FS - 0.3) < 2 * 512 / FS
+    for cmd in (lambda: r.set_speed(100.0), lambda: r.command_speed(100.0, 10.0),
+                lambda: r.set_torque(10.0)):
+        with pytest.raises(rig.Rejected, match="emergency stop"):
+            cmd()
+    r.rearm()
+    r.command_speed(50.0, rate=500.0)
+    sp = np.concatenate([r.step(512).columns["speed"] for _ in range(20)])
+    assert sp[-1] == 50.0
+    with pytest.raises(rig.Rejected, match="estop_decel"):
+        r.estop(0.0)

@@ -36,6 +36,9 @@ setup(
             "hammer = gear_rig.nodes.hammer:main",
             "frf = gear_rig.nodes.frf:main",
             "recorder = gear_rig.nodes.recorder:main",
+            "monitor = gear_rig.nodes.monitor:main",
         ],
+        # the rig-in-the-loop pytest plugin: fixtures gear_rig / gear_rig_factory
+        "pytest11": ["gear_rig = gear_rig.testing"],
     },
 )

@@ -32,16 +32,15 @@ from __future__ import annotations
 
 import math
 import os
-import random
 import shutil
 import signal
-import subprocess
 import sys
 import tempfile
 import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+from . import procs
 from .core.errors import ConfigError
 
 SCENARIOS = ("modal-test", "running")
@@ -102,37 +101,8 @@ def _config_dir() -> Path:
     return here if here.is_dir() else Path(sys.prefix) / "share" / "gear_rig" / "config"
 
 
-class _Child:
-    def __init__(self, name: str, args: list, env: dict, log: Path):
-        self.name, self.log = name, log
-        self.f = open(log, "w")
-        self.p = subprocess.Popen([sys.executable, "-m", f"gear_rig.nodes.{name}", "--ros-args",
-                                   *args], stdout=self.f, stderr=subprocess.STDOUT, env=env,
-                                  stdin=subprocess.DEVNULL, start_new_session=True)
-
-    def alive(self) -> bool:
-        return self.p.poll() is None
-
-    def stop(self, timeout: float = 15.0) -> int:
-        if self.p.poll() is None:
-            self.p.send_signal(signal.SIGINT)
-            try:
-                self.p.wait(timeout)
-            except subprocess.TimeoutExpired:
-                self.p.terminate()
-                try:
-                    self.p.wait(5.0)
-                except subprocess.TimeoutExpired:
-                    self.p.kill()
-                    self.p.wait(5.0)
-        self.f.close()
-        return self.p.returncode
-
-    def tail(self, n: int = 2000) -> str:
-        try:
-            return self.log.read_text()[-n:]
-        except OSError:
-            return ""
+def _Child(name: str, args: list, env: dict, log: Path) -> procs.Child:
+    return procs.Child(name, procs.node_command(name, args), env, log)
 
 
 def _params(cfg: Path, *files: str, **p) -> list:
@@ -188,12 +158,8 @@ def run(args) -> int:
     logs = work / "logs"
     (logs / "ros").mkdir(parents=True)
     out_dir = work / "out"
-    domain = args.domain_id if args.domain_id is not None else \
-        random.SystemRandom().randint(1, 101)
-    env_set = {"ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-               "ROS_LOG_DIR": str(logs / "ros"), "OMP_NUM_THREADS": "1",
-               "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "PYTHONUNBUFFERED": "1",
-               "RCUTILS_LOGGING_BUFFERED_STREAM": "0"}
+    domain = args.domain_id if args.domain_id is not None else procs.random_domain()
+    env_set = procs.graph_env(domain, logs / "ros")
     saved = {k: os.environ.get(k) for k in env_set}
     os.environ.update(env_set)                        # the listener below joins the same graph
     env = dict(os.environ)

@@ -149,3 +149,60 @@ def sweep_plot(results, path, natural_hz=None) -> Path:
     axes[0].set_title(f"{results[0].config}: steady state at {results[0].torque_nm:g} N m, "
                       f"bearing {results[0].bearing}", fontsize=9)
     return _finish(plt, fig, axes[-1], "mesh frequency (Hz)", names[-1], path)
+
+
+def waterfall_plot(wf, path, orders=(70, 140), modes=None, rpm: bool = False,
+                   dynamic_db: float = 60.0, title: str | None = None) -> Path:
+    """Campbell-like run-up waterfall: pinion speed (rad/s, or rpm) across, frequency (Hz) up,
+    amplitude (dB re 1 ``wf.unit`` RMS) as colour; ``orders`` as lines ``order x speed / 2 pi``;
+    ``modes``: natural frequencies over speed -- a
+    :class:`~gear_rig.core.waterfall.ModeTracks` (drawn as dashed curves) or a sequence of
+    frequencies (Hz, dashed horizontal lines)."""
+    plt = _plt()
+    w = np.asarray(wf.speeds, dtype=float)
+    scale = 60.0 / (2 * np.pi) if rpm else 1.0
+    db = wf.db()
+    top = float(np.nanmax(db)) if db.size else 0.0
+    fig, ax = plt.subplots(figsize=(9, 6))
+    order = np.argsort(w, kind="stable")
+    mesh = ax.pcolormesh(w[order] * scale, wf.freqs, db[order].T, shading="nearest",
+                         cmap="viridis", vmin=top - dynamic_db, vmax=top, rasterized=True)
+    fig.colorbar(mesh, ax=ax, label=f"{wf.channel} (dB re 1 {wf.unit or 'unit'} RMS)")
+    fmax = float(wf.freqs[-1])
+    ws = np.linspace(w.min(), w.max(), 50)
+    for k, o in enumerate(orders):
+        f = o * ws / (2 * np.pi)
+        ok = f <= fmax
+        ax.plot(ws[ok] * scale, f[ok], color="w", lw=0.9, ls="-" if k == 0 else "-.",
+                label=f"order {o:g}")
+    if modes is not None:
+        first = True
+        if hasattr(modes, "freq"):
+            for j in range(modes.freq.shape[1]):
+                ok = np.isfinite(modes.freq[:, j]) & (modes.freq[:, j] <= fmax)
+                if ok.any():
+                    ax.plot(modes.speeds[ok] * scale, modes.freq[ok, j], "--", color="tab:red",
+                            lw=0.7, label="natural frequencies (stationary frame)" if first
+                            else None)
+                    first = False
+        else:
+            for f in modes:
+                if f <= fmax:
+                    ax.axhline(f, color="tab:red", ls="--", lw=0.7,
+                               label="natural frequencies" if first else None)
+                    first = False
+    ax.set_xlim(w.min() * scale, w.max() * scale)
+    ax.set_ylim(0, fmax)
+    meta = wf.meta or {}
+    ax.set_title(title or f"{meta.get('config', '')} {meta.get('model', '')} run-up "
+                          f"{meta.get('v0_rad_s', w.min()):g} -> "
+                          f"{meta.get('v1_rad_s', w.max()):g} rad/s in "
+                          f"{meta.get('duration_s', 0):g} s; nfft {wf.nfft}, "
+                          f"{wf.df:.1f} Hz bins", fontsize=9)
+    ax.set_xlabel("pinion speed (rpm)" if rpm else "pinion speed (rad/s)")
+    ax.set_ylabel("frequency (Hz)")
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return Path(path)

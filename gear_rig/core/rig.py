@@ -461,12 +461,15 @@ class Rig:
 
     def inject(self, fault) -> object:
         """Add a fault (a :mod:`gear_rig.core.faults` object or its spec dict, times in
-        simulation seconds; a spec without ``onset_s`` starts now) from the next block on.  A bearing stiffness loss changes the
+        simulation seconds; a spec without ``onset_s``, or one already past, starts now: the
+        ground truth says when it really began) from the next block on.  A bearing stiffness loss changes the
         model: allowed only at construction."""
         if isinstance(fault, dict):
             fault = dict(fault)
             if fault.get("type") in ("tooth_crack", "spall"):
-                fault.setdefault("onset_s", self.stepper.time)   # default: from now on
+                now = self.stepper.time                  # default, and at the earliest: now
+                on = fault.get("onset_s", now)
+                fault["onset_s"] = max(on, now) if isinstance(on, (int, float)) else on
             try:
                 (fault,) = faults_mod.FaultSet.from_specs([fault])
             except ConfigError as exc:

@@ -159,7 +159,7 @@ def check_bag(path) -> dict:
         if scenario == "modal-test":
             rep["modal"] = _check_modal(src, ns, info, prob)
         elif scenario == "running":
-            rep["running"] = _check_running(st, info, prob)
+            rep["running"] = _check_running(st, info, prob, sim)
     rep["ok"] = not prob
     return _plain(rep)
 
@@ -313,7 +313,8 @@ def _check_modal(src: _Source, ns: str, info: dict, prob: list) -> dict | None:
 
 
 # -- running ---------------------------------------------------------------------------------
-def _check_running(st: Stitched, info: dict, prob: list) -> dict | None:
+def _check_running(st: Stitched, info: dict, prob: list, sim: dict | None = None
+                   ) -> dict | None:
     from threadpoolctl import threadpool_limits
 
     from ..core import config as config_mod
@@ -326,7 +327,11 @@ def _check_running(st: Stitched, info: dict, prob: list) -> dict | None:
         return None
     speed = st.channels.get("speed")
     sp = float(info.get("speed_rad_s") or 0.0)
+    if speed is not None and len(speed):
+        sp = float(speed[-1])            # a command may have changed it before the recording
     torque = float(info.get("torque_n_m") or 0.0)
+    if sim and math.isfinite(_num(sim, "torque_n_m")):
+        torque = _num(sim, "torque_n_m")              # the simulator's last word
     out: dict[str, Any] = {"speed_rad_s": sp, "torque_n_m": torque}
     if info.get("faults"):
         out["faults"] = [f.get("type") for f in info["faults"]]

@@ -70,6 +70,9 @@ class Simulator(Node):
                       "(rad/s^2); 0: a step at the next block", 0.0, 1e6)
         self.decel = d("estop_decel_rad_s2", 200.0, "command/estop: braking to rest at this "
                        "rate (rad/s^2), input torque off", 1e-3, 1e6)
+        self.start_subscribers = d("start_subscribers", 0, "start stepping once daq/blocks "
+                                   "has this many subscribers (the nodes under test, the "
+                                   "recorder), then 0.5 s of wall time", 0, 1000)
         self.max_lag = d("max_lag_s", 0.5, "lag (s) beyond which the clock slips (dropped "
                          "blocks)", 0.01, 60.0)
         diag = d("diagnostics_period_s", 1.0, "diagnostics period (s)", 0.05, 60.0)
@@ -143,6 +146,7 @@ class Simulator(Node):
         self.create_subscription(String, "fault/inject", self._on_fault, rq)
         self.create_subscription(Bool, "command/estop", self._on_estop, rq)
         self.pending: dict = {}                   # latest valid set-points, applied per tick
+        self.started = None                       # wall time the stepping may start
         self.counts = {"commands": 0, "commands_rejected": 0, "commands_coalesced": 0}
         self.rejections: dict = {}                # field -> count (log throttling)
         self.pub_fault = self.create_publisher(String, "fault/state", common.latched_qos())
@@ -158,7 +162,21 @@ class Simulator(Node):
         self.create_timer(diag, self._diagnostics)
 
     # -- stepping ----------------------------------------------------------------------------
+    def _waiting(self) -> bool:
+        """Before the first block: wait for ``start_subscribers`` on daq/blocks (+ 0.5 s)."""
+        if self.started is not None:
+            return time.monotonic() < self.started
+        if self.pub_blocks.get_subscription_count() < self.start_subscribers:
+            return True
+        self.started = time.monotonic() + (0.5 if self.start_subscribers else 0.0)
+        if self.start_subscribers:
+            self.get_logger().info(f"{self.start_subscribers} daq/blocks subscriber(s) matched:"
+                                   f" starting")
+        return time.monotonic() < self.started
+
     def _tick(self) -> None:
+        if self._waiting():
+            return
         self._apply_commands()
         now = time.monotonic()
         budget = now + (0.05 if self.rtf > 0 else 0.02)
@@ -309,6 +327,10 @@ class Simulator(Node):
                 self._reject(exc)
                 continue
             self.get_logger().info(f"fault injected at t = {self.rig.stepper.time:.4f} s: {f}")
+            asked = one.get("onset_s") if isinstance(one, dict) else None
+            if isinstance(asked, (int, float)) and getattr(f, "onset_s", asked) > asked:
+                self.get_logger().warning(f"fault/inject arrived late: onset {asked:g} s was "
+                                          f"past, the fault starts at {f.onset_s:.4f} s")
         self._publish_faults()
 
     def _on_speed(self, msg: Float64) -> None:

@@ -1,0 +1,127 @@
+"""Example condition-monitoring node (``ros2 run gear_rig monitor``): the baseline a user's own
+monitor can beat, and the worked example of the pytest plugin (:mod:`gear_rig.testing`).
+
+Subscribes ``rig/info`` (sample rate, preset: the pinion's teeth) and ``daq/blocks``; feeds a
+:class:`gear_rig.core.monitor.Monitor` and publishes each update on ``monitor/status``
+(``diagnostic_msgs/DiagnosticArray``, stamped with simulation time): one status
+``gear_rig/monitor`` with level OK / WARN / ERROR (ERROR = alarm), the message, and every
+indicator as a key/value (plus ``baseline:<name>`` once learnt and ``alarm_time``).
+
+    python -m gear_rig.nodes.monitor --ros-args -p channel:=acc.input_bearing.z
+"""
+from __future__ import annotations
+
+import json
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import String
+
+from gear_rig.core import config as config_mod
+from gear_rig.core import monitor as mon
+from gear_rig.core import rig as rig_mod
+from gear_rig.core.errors import GearRigError
+from gear_rig.io import blocks as io_blocks
+
+from . import common
+
+_NS = 1_000_000_000
+
+
+class MonitorNode(Node):
+    """See the module docstring."""
+
+    def __init__(self, **kw):
+        super().__init__("monitor", namespace=kw.pop("namespace", common.NAMESPACE), **kw)
+        d = lambda *a, **k: common.declare(self, *a, **k)  # noqa: E731
+        f = mon.MonitorSettings()
+        self.settings = mon.MonitorSettings(
+            channel=d("channel", f.channel, "vibration column of daq/blocks"),
+            window_s=d("window_s", f.window_s, "analysis window (s)", 0.01, 60.0),
+            update_s=d("update_s", f.update_s, "time between updates (s)", 0.01, 60.0),
+            settle_s=d("settle_s", f.settle_s, "ignored at the start (s)", 0.0, 600.0),
+            baseline_s=d("baseline_s", f.baseline_s, "baseline learning (s)", 0.01, 3600.0),
+            alarm_on=d("alarm_on", f.alarm_on, f"indicator: {', '.join(mon.INDICATORS)}"),
+            factor=d("factor", f.factor, "alarm above factor x baseline mean", 1.0, 1e9),
+            sigmas=d("sigmas", f.sigmas, "and above mean + sigmas x std", 0.0, 1e3),
+            persistence=d("persistence", f.persistence, "consecutive abnormal updates", 1,
+                          1000))
+        self.pub = self.create_publisher(DiagnosticArray, "monitor/status",
+                                         common.reliable_qos())
+        self.create_subscription(String, "rig/info", self._on_info, common.latched_qos())
+        self.create_subscription(PointCloud2, "daq/blocks", self._on_block,
+                                 common.reliable_qos(common.BLOCK_DEPTH))
+        self.monitor = None
+        self.key = None
+
+    def _on_info(self, msg: String) -> None:
+        try:
+            info = json.loads(msg.data)
+            fs = float(info["sample_rate_hz"])
+            preset = str(info["preset"])
+            channels = list(info.get("channels") or [])
+        except (ValueError, TypeError, KeyError) as exc:
+            common.reject(self, "rig/info.data", msg.data[:80],
+                          f"JSON with sample_rate_hz, preset ({exc})")
+            return
+        if (fs, preset) == self.key:
+            return
+        if channels and self.settings.channel not in channels:
+            common.reject(self, "channel", self.settings.channel,
+                          f"a daq/blocks column: {', '.join(c for c in channels if 'acc' in c)}")
+            return
+        try:
+            cfg = config_mod.load(str(rig_mod.preset_path(preset)))
+            self.monitor = mon.Monitor(fs, cfg.pinion.teeth.count, self.settings)
+        except GearRigError as exc:
+            common.reject(self, "rig/info.preset", preset, str(exc))
+            return
+        self.key = (fs, preset)
+        self.get_logger().info(f"monitoring {self.settings.channel} at {fs:g} Hz "
+                               f"({cfg.pinion.teeth.count} pinion teeth), alarm on "
+                               f"{self.settings.alarm_on}")
+
+    def _on_block(self, msg: PointCloud2) -> None:
+        if self.monitor is None:
+            return
+        try:
+            b = io_blocks.from_msg(msg)
+            reports = self.monitor.feed({"time": b.time, "sample_index": b.sample_index,
+                                         **b.channels})
+        except (GearRigError, ValueError, KeyError, TypeError) as exc:
+            common.reject(self, "daq/blocks", f"{msg.width} samples", str(exc))
+            return
+        for r in reports:
+            self._publish(r)
+
+    def _publish(self, r: mon.Report) -> None:
+        values = {**{k: f"{v:.6g}" for k, v in r.values.items()},
+                  **{f"baseline:{k}": f"{m:.6g}" for k, (m, _) in r.baseline.items()},
+                  "alarm_time": "" if self.monitor.alarm_time is None else
+                  f"{self.monitor.alarm_time:.6f}"}
+        arr = DiagnosticArray()
+        sec, ns = divmod(int(round(r.time * _NS)), _NS)
+        arr.header.stamp.sec, arr.header.stamp.nanosec = int(sec), int(ns)
+        arr.status = [DiagnosticStatus(level=bytes([r.level]), name="gear_rig/monitor",
+                                       message=r.message, hardware_id="gear_rig",
+                                       values=[KeyValue(key=k, value=v)
+                                               for k, v in values.items()])]
+        self.pub.publish(arr)
+        if r.level == 2 and self.monitor.alarm_time == r.time:
+            self.get_logger().warning(f"alarm at t = {r.time:.3f} s: {r.message}")
+
+
+def main(args=None) -> int:
+    import sys
+
+    from rclpy.exceptions import ParameterException
+    try:
+        return common.run(MonitorNode, args)
+    except (ParameterException, GearRigError, ValueError) as exc:
+        print(f"monitor: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -98,6 +98,7 @@ def parser() -> argparse.ArgumentParser:
     k.set_defaults(func=_cmd_mesh_stiffness)
     _add_sweep_commands(sub)
     _add_rig_commands(sub)
+    _add_waterfall_command(sub)
     return p
 
 
@@ -296,6 +297,68 @@ def _add_sweep_commands(sub) -> None:
                         "pinion.web.thickness+gear.web.thickness=0.01,0.02,0.03,0.04")
     _sweep_args(t)
     t.set_defaults(func=_cmd_study)
+
+
+def _add_waterfall_command(sub) -> None:
+    w = sub.add_parser("waterfall", help="simulated run-up: order spectra over speed with the "
+                                         "model's natural frequencies (Campbell-like)")
+    w.add_argument("config", nargs="?", default=None,
+                   help="YAML configuration (default: the scenario's preset)")
+    w.add_argument("--scenario", default="running", help="rig scenario (default running)")
+    w.add_argument("--model", default="elastic", help=MODEL_HELP)
+    w.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="KEY.PATH=VALUE", help="override a configuration field; repeatable")
+    w.add_argument("--from", dest="v0", type=float, default=100.0, help="start speed (rad/s)")
+    w.add_argument("--to", dest="v1", type=float, default=800.0, help="end speed (rad/s)")
+    w.add_argument("--duration", type=float, default=10.0, help="run-up time (s, simulated)")
+    w.add_argument("--channel", default=None, help="DAQ column (default acc.pinion.start.z)")
+    w.add_argument("--orders", default="70,140", help="pinion orders to check (default 70,140:"
+                                                      " mesh and its 2nd harmonic)")
+    w.add_argument("--cutoff-hz", type=float, default=None, help="modal cut-off (Hz)")
+    w.add_argument("--fmax", type=float, default=None, help="highest frequency shown (Hz)")
+    w.add_argument("--mode-step", type=float, default=100.0,
+                   help="speed step of the model's natural frequencies (rad/s, default 100)")
+    w.add_argument("--plot", default=None, metavar="PNG", help="write the waterfall figure")
+    w.add_argument("--json", action="store_true", help="print one JSON object")
+    w.set_defaults(func=_cmd_waterfall)
+
+
+def _cmd_waterfall(args) -> int:
+    import numpy as np
+
+    from .core import waterfall as W
+    from .core.errors import ConfigError
+    try:
+        orders = tuple(int(o) for o in args.orders.split(","))
+    except ValueError:
+        raise ConfigError(f"--orders: {args.orders!r} is not allowed; allowed: integers "
+                          f"like 70,140") from None
+    if not (0 <= args.v0 < args.v1):
+        raise ConfigError(f"--from/--to: {args.v0!r}, {args.v1!r} are not allowed; allowed: "
+                          f"0 <= from < to (a run-up) rad/s")
+    kw = {} if args.channel is None else {"channel": args.channel}
+    r = W.run_up(args.config, args.v0, args.v1, args.duration, scenario=args.scenario,
+                 model=args.model, cutoff_hz=args.cutoff_hz, overrides=args.overrides,
+                 fmax=args.fmax, **kw)
+    step = max(args.mode_step, 1.0)
+    speeds = np.arange(args.v0, args.v1 + step, step)
+    top = max(orders) * args.v1 / (2 * np.pi) * 1.05
+    tracks = W.mode_tracks(r.model, speeds, fmax=min(top, args.fmax or top))
+    rows = W.resonance_check(r.waterfall, tracks, orders=orders)
+    if args.plot:
+        from .plotting import waterfall_plot
+        waterfall_plot(r.waterfall, args.plot, orders=orders, modes=tracks)
+    if args.json:
+        print(json.dumps({"waterfall": r.waterfall.to_dict(arrays=False), "resonances": rows,
+                          "wall_s": r.wall_s}, default=float))
+        return 0
+    print(f"run-up {args.v0:g} -> {args.v1:g} rad/s in {args.duration:g} s ({args.model}), "
+          f"{r.waterfall.channel}: {len(rows)} crossings of orders "
+          f"{', '.join(map(str, orders))} with the model's natural frequencies")
+    print(W.format_table(rows))
+    if args.plot:
+        print(f"figure: {args.plot}")
+    return 0
 
 
 def _add_rig_commands(sub) -> None:

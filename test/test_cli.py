@@ -61,6 +61,8 @@ def test_table_output(capsys):
     (["modes", PRESET, "--model", "rigid"], ["--model", "rigid"]),
     (["modes", PRESET, "--model", "rgm", "--count", "0"], ["--count", "0"]),
     (["modes", PRESET, "--model", "rgm", "--fmax", "x"], ["--fmax", "x"]),
+    (["waterfall", "--from", "300", "--to", "100"], ["--from/--to", "run-up"]),
+    (["waterfall", "--orders", "mesh"], ["--orders", "mesh"]),
 ])
 def test_user_mistakes_exit_2_with_one_line(args, words):
     out = run(*args)
@@ -163,3 +165,17 @@ def test_sweep_bad_input_one_line(args, word):
     r = run(*args)
     assert r.returncode == 2 and word in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_waterfall_command(capsys, tmp_path):
+    """A short rigid-gear run-up through the crossing of mesh order 70 with the rgm pair's
+    torsional (mesh) mode (1881 Hz at ~169 rad/s): the JSON contract, the figure, and that
+    resonance observed within the tolerance of its prediction."""
+    png = tmp_path / "wf.png"
+    assert cli.main(["waterfall", "--model", "rgm", "--from", "150", "--to", "190",
+                     "--duration", "2", "--cutoff-hz", "5000", "--orders", "70",
+                     "--mode-step", "20", "--plot", str(png), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert png.stat().st_size > 10000 and out["waterfall"]["channel"] == "acc.pinion.start.z"
+    (r,) = [r for r in out["resonances"] if r["family"] == "torsional"]
+    assert r["excited"] and r["within"], r

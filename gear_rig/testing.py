@@ -53,12 +53,6 @@ class RigHarness:
                  nodes: dict | None = None, start_subscribers: int | None = None,
                  start_timeout: float = 90.0,
                  domain_id: int | None = None):
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        from rosgraph_msgs.msg import Clock
-        from std_msgs.msg import String
-
-        from .nodes import common
         os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")  # this process
         self.workdir = Path(workdir)
         (self.workdir / "ros_logs").mkdir(parents=True, exist_ok=True)
@@ -87,6 +81,20 @@ class RigHarness:
                 self.env, self.workdir / "recorder.log")
         self.nodes["simulator"] = procs.Child("simulator", procs.node_command("simulator", args),
                                               self.env, self.workdir / "simulator.log")
+        self._thread = self.ctx = None
+        try:
+            self._start(watch, nodes, start_timeout)
+        except BaseException:
+            self.close()                      # no process left behind by a failed start
+            raise
+
+    def _start(self, watch, nodes, start_timeout) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rosgraph_msgs.msg import Clock
+        from std_msgs.msg import Bool, Float64, String
+
+        from .nodes import common
         self.ctx = rclpy.context.Context()
         rclpy.init(context=self.ctx, domain_id=self.domain_id,
                    signal_handler_options=rclpy.SignalHandlerOptions.NO)
@@ -105,7 +113,6 @@ class RigHarness:
         self._thread.start()
         for name, cmd in (nodes or {}).items():
             self.start_node(cmd, name)
-        from std_msgs.msg import Bool, Float64
         for topic, cls in (("fault/inject", String), ("command/speed", Float64),
                            ("command/torque", Float64), ("command/estop", Bool)):
             self._pubs[topic] = self.node.create_publisher(cls, topic, common.reliable_qos())
@@ -281,11 +288,15 @@ class RigHarness:
             if n in self.nodes:
                 codes[n] = self.nodes[n].stop()
         self._closed = True
-        self._thread.join(2.0)
-        import rclpy
-        self.ex.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.ctx)
+        if self._thread is not None:
+            self._thread.join(2.0)
+        if self.ctx is not None:
+            import rclpy
+            if getattr(self, "ex", None) is not None:
+                self.ex.shutdown()
+            if getattr(self, "node", None) is not None:
+                self.node.destroy_node()
+            rclpy.try_shutdown(context=self.ctx)
         return codes
 
 

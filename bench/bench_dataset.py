@@ -1,0 +1,66 @@
+"""Dataset generation speed and memory (issue: >= 10x real time per run, both cores busy,
+< 1 GiB a run): `gear-rig dataset` of the running scenario with a growing crack.
+
+    python bench/bench_dataset.py [--runs 4] [--duration 10] [--workers 2] [--cutoff-hz HZ]
+
+Prints each run's real-time factor (simulated / wall time of the run's stepping and writing;
+the ~8 s model reduction once per worker is shown apart), peak RSS, bag size, and the totals."""
+import argparse
+import json
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+from gear_rig import dataset
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=4)
+    ap.add_argument("--duration", type=float, default=10.0)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--cutoff-hz", type=float, default=None)
+    ap.add_argument("--model", default="elastic")
+    ap.add_argument("--json", action="store_true")
+    a = ap.parse_args()
+    crack = {"type": "tooth_crack", "tooth": 3, "depth": 0.1, "onset_s": 2.0,
+             "growth_per_s": 0.02}
+    runs = dataset.plan("running", a.runs, a.duration, seed=0, model=a.model,
+                        sets=dataset.parse_set(["fault.0.depth=0.05:0.3"]), faults=[crack],
+                        cutoff_hz=a.cutoff_hz)
+    out = Path(tempfile.mkdtemp(prefix="gear_rig_dataset_bench_"))
+    t0 = time.perf_counter()
+    try:
+        man = dataset.generate(runs, out / "ds", workers=a.workers)
+        sizes = {e["bag"]: sum(f.stat().st_size for f in (out / "ds" / e["bag"]).iterdir())
+                 for e in man["runs"]}
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+    wall = time.perf_counter() - t0
+    rows = [{"bag": e["bag"], "rtf": e["real_time_factor"], "wall_s": e["wall_s"],
+             "build_s": e["build_s"], "peak_rss_mib": e["peak_rss_mib"],
+             "bag_mib": sizes[e["bag"]] / 2**20} for e in man["runs"]]
+    summary = {"runs": a.runs, "duration_s": a.duration, "workers": a.workers,
+               "cutoff_hz": a.cutoff_hz or 25000.0, "model": a.model,
+               "per_run_rtf_min": min(r["rtf"] for r in rows),
+               "per_run_rtf_mean": sum(r["rtf"] for r in rows) / len(rows),
+               "peak_rss_mib_max": max(r["peak_rss_mib"] for r in rows),
+               "aggregate_rtf": man["aggregate_real_time_factor"], "wall_s": wall,
+               "rows": rows}
+    if a.json:
+        print(json.dumps(summary))
+        return
+    for r in rows:
+        print(f"{r['bag']}: {r['rtf']:.2f}x real time ({r['wall_s']:.2f} s; model build "
+              f"{r['build_s']:.1f} s), peak RSS {r['peak_rss_mib']:.0f} MiB, bag "
+              f"{r['bag_mib']:.0f} MiB")
+    print(f"per run: min {summary['per_run_rtf_min']:.2f}x, mean "
+          f"{summary['per_run_rtf_mean']:.2f}x real time ({a.workers} workers, cut-off "
+          f"{summary['cutoff_hz']:g} Hz); peak RSS {summary['peak_rss_mib_max']:.0f} MiB; "
+          f"all {a.runs * a.duration:g} s of data in {wall:.1f} s "
+          f"({summary['aggregate_rtf']:.2f}x incl. model builds)")
+
+
+if __name__ == "__main__":
+    main()

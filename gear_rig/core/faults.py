@@ -284,7 +284,15 @@ class FaultSet:
 
     @classmethod
     def from_model(cls, model, faults=()):
-        return cls.for_pair(model.info["mesh"]["pair"], faults)
+        """The faults of ``model``'s pair; a single body (no mesh) takes none."""
+        mesh = model.info.get("mesh")
+        if mesh is None:
+            if faults:
+                raise ConfigError(f"faults: {[getattr(f, 'kind', f) for f in faults]} are not "
+                                  f"allowed; allowed: faults on a gear pair (this model is "
+                                  f"one body, no mesh)")
+            return cls((), 1, 1, 1.0, 0.0)
+        return cls.for_pair(mesh["pair"], faults)
 
     @staticmethod
     def from_specs(specs) -> tuple:

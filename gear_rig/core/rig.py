@@ -481,7 +481,11 @@ class Rig:
             raise Rejected("fault.type", "bearing_loss", "tooth_crack, spall, eccentricity, "
                            "lead_error at run time (a bearing loss rebuilds the model: give "
                            "it at start, the 'faults' parameter)")
-        self.faults = faults_mod.FaultSet.from_model(self.model, (*self.faults.faults, fault))
+        try:
+            fs = faults_mod.FaultSet.from_model(self.model, (*self.faults.faults, fault))
+        except ConfigError as exc:
+            raise Rejected("fault", fault.kind, str(exc)) from None
+        self.faults = fs
         self.stepper.integ.set_mesh_modifier(self.faults)
         return fault
 

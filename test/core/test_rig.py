@@ -240,3 +240,13 @@ def test_speed_ramp_and_emergency_stop_spin_the_pair_down():
     assert sp[-1] == 50.0
     with pytest.raises(rig.Rejected, match="estop_decel"):
         r.estop(0.0)
+
+
+def test_single_body_takes_no_faults():
+    r = rig.Rig("modal-test", cutoff_hz=2000.0)
+    assert r.fault_state()["faults"] == [] and r.info()["faults"] == []
+    with pytest.raises(rig.Rejected, match="gear pair"):
+        r.inject({"type": "tooth_crack", "tooth": 1, "depth": 0.2})
+    with pytest.raises(ConfigError, match="gear pair"):
+        rig.Rig("modal-test", cutoff_hz=2000.0, faults=[{"type": "tooth_crack", "tooth": 1,
+                                                         "depth": 0.2}])

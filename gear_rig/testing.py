@@ -301,11 +301,13 @@ class RigHarness:
 
 
 def _param(v) -> str:
+    """A ``-p name:=value`` value (YAML): JSON text (``faults``) single-quoted as a string."""
     if isinstance(v, bool):
         return "true" if v else "false"
-    if isinstance(v, (list, tuple, dict)):
-        return json.dumps(v)
-    return str(v)
+    s = str(v)
+    if s[:1] in "[{":
+        return "'" + s.replace("'", "''") + "'"
+    return s
 
 
 def _short(m) -> str:

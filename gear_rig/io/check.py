@@ -333,12 +333,15 @@ def _check_running(st: Stitched, info: dict, prob: list, sim: dict | None = None
     if sim and math.isfinite(_num(sim, "torque_n_m")):
         torque = _num(sim, "torque_n_m")              # the simulator's last word
     out: dict[str, Any] = {"speed_rad_s": sp, "torque_n_m": torque}
+    # a faulty pair or a changing speed: the healthy steady sweep point does not apply (a
+    # note, not a problem: the recording itself is fine)
     if info.get("faults"):
         out["faults"] = [f.get("type") for f in info["faults"]]
-        return out                       # a faulty pair: the healthy sweep point does not apply
+        out["not_compared"] = f"faults present ({', '.join(out['faults'])})"
+        return out
     if speed is not None and len(speed) and float(np.ptp(speed)) > 1e-9 * max(abs(sp), 1.0):
-        prob.append(f"running: speed not constant ({speed.min():.6g}..{speed.max():.6g} rad/s:"
-                    f" commanded during the recording); DTE not compared")
+        out["not_compared"] = (f"speed not constant ({speed.min():.6g}..{speed.max():.6g} "
+                               f"rad/s: commanded or profiled during the recording)")
         return out
     try:
         preset = info["preset"]
@@ -410,9 +413,9 @@ def format_report(report: dict) -> str:
                      f"max relative difference {d if d is None else f'{d:.3g}'}")
         lines.append(mode_table(o["modes"]))
     run = r.get("running")
-    if run and run.get("faults"):
-        lines.append(f"running: faults {', '.join(run['faults'])}: DTE not compared with the "
-                     f"healthy sweep point")
+    if run and run.get("not_compared"):
+        lines.append(f"running: DTE not compared with the healthy sweep point: "
+                     f"{run['not_compared']}")
     if run and "dte_rms_m" in run:
         lines.append(f"running: {run['speed_rad_s']:g} rad/s, {run['torque_n_m']:g} N m, mesh "
                      f"{run['mesh_frequency_hz']:.1f} Hz: DTE RMS {run['dte_rms_m']:.5g} m over "

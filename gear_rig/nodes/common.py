@@ -91,7 +91,12 @@ def _sigterm(*_):
 def run(make_node: Callable, args=None, executor=None) -> int:
     """Create the node, spin until Ctrl-C / SIGTERM / shutdown, clean up; 0 on a clean exit.
     ``make_node()`` runs after ``rclpy.init``; ``node.close()`` is called if it has one."""
-    rclpy.init(args=sys.argv if args is None else args)
+    try:
+        rclpy.init(args=sys.argv if args is None else args)
+    except RuntimeError as exc:         # rcl's RCLError: e.g. a -p value that is not YAML
+        name = getattr(make_node, "__name__", "node").lower()
+        print(f"{name}: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return 2
     signal.signal(signal.SIGTERM, _sigterm)
     node = None
     try:

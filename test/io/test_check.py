@@ -162,6 +162,11 @@ def test_running_dte_compared_with_an_offline_sweep_point(tmp_path):
         **by_first[first].columns, "dte": 1.2 * by_first[first].columns["dte"]}))
     assert not rep["ok"] and any("DTE RMS" in p for p in rep["problems"])
     shutil.rmtree(tmp_path / "c")
+    # a speed command during the recording: fine, the comparison skipped with a note
+    rep = check_bag(write_bag(tmp_path / "d", n_blocks=50, info=info_s, columns=lambda first: {
+        **by_first[first].columns, "speed": by_first[first].columns["speed"] + first * 1e-3}))
+    assert rep["ok"] and "speed not constant" in rep["running"]["not_compared"]
+    assert "DTE not compared" in format_report(rep)
 
 
 NO_ROS = """

@@ -89,7 +89,9 @@ def test_simulator_streams_and_rejects_bad_input(ros_context, tmp_path):
 
 @pytest.mark.parametrize("param, words", [("scenario:=flying", "scenario"),
                                           ("real_time_factor:=200.0", "real_time_factor"),
-                                          ("torque:=9000.0", "torque")])
+                                          ("torque:=9000.0", "torque"),
+                                          ("faults:=[oops", "faults"),
+                                          ('faults:=\'[{"type": "crack"}]\'', "faults.0.type")])
 def test_bad_parameter_exits_2_with_one_line(tmp_path, param, words):
     log = tmp_path / "sim.log"
     sim = start("simulator", param, log=log)

@@ -7,6 +7,8 @@ growing 0.05 / s) starts at 4 s.  Deadline: the alarm within 2.5 s of simulation
 onset (a whole 1 s window of cracked data, two 0.5 s updates, 0.5 s margin)."""
 import sys
 
+import numpy as np
+
 import pytest
 
 pytestmark = pytest.mark.ros
@@ -122,3 +124,31 @@ def test_emergency_stop_spins_the_pair_down_and_refuses_commands(gear_rig_factor
     rig.close()
     assert "no speed or torque commands while the emergency stop" in \
         rig.nodes["simulator"].log.read_text()
+
+
+def test_profile_and_start_faults_reach_the_bag(gear_rig_factory, tmp_path):
+    """The simulator's ``profile`` and ``faults`` parameters: a run-up followed, the ground
+    truth (a growing crack from 0.5 s) on fault/state and in the recorded bag."""
+    import json
+
+    from sensor_msgs.msg import JointState
+
+    from gear_rig.io import read_blocks, read_messages
+    prof = tmp_path / "runup.yaml"
+    prof.write_text("speed: [[0, 200], [1.0, 400]]\n")
+    crack = {**CRACK, "onset_s": 0.5}
+    rig = gear_rig_factory(**{**RIG, "params": {"profile": str(prof)}}, model="rgm",
+                           record=True, faults=[crack], watch={"joint_states": JointState})
+    rig.wait_until(1.5)
+    truth = rig.ground_truth()["faults"][0]
+    assert truth["type"] == "tooth_crack" and truth["onset_s"] == 0.5
+    rig.close()
+    st = read_blocks(rig.bag, "/gear_rig/daq/blocks")
+    sp, t = st["speed"], st["time"]
+    assert sp[0] == pytest.approx(200.0, abs=2.0) and sp[-1] == 400.0
+    assert np.all(np.diff(sp) >= 0) and sp[np.searchsorted(t, 0.5)] == pytest.approx(300, abs=3)
+    states = [json.loads(m.data) for _, m in read_messages(rig.bag, "/gear_rig/fault/state")]
+    assert states and states[-1]["faults"][0]["onset_s"] == 0.5
+    info = json.loads(read_messages(rig.bag, "/gear_rig/rig/info")[-1][1].data)
+    assert info["profile"]["speed"] == [[0.0, 200.0], [1.0, 400.0]]
+    assert info["faults"][0]["type"] == "tooth_crack"

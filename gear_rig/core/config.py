@@ -425,24 +425,26 @@ def from_dict(data: dict) -> Config:
     return _resolve(cfg)
 
 
-def read_yaml(path: str | Path) -> dict:
-    """Read a YAML mapping; ConfigError for a missing file or bad YAML."""
+def read_yaml(path: str | Path, what: str = "config file",
+              hint: str = "presets are in config/") -> dict:
+    """Read a YAML mapping; ConfigError (naming ``what`` and the file) for a missing file, bad
+    YAML, or anything but a mapping."""
     p = Path(path)
     if not p.is_file():
-        raise ConfigError(f"config file {str(p)!r}: not found; allowed: a path to a YAML file "
-                          f"(presets are in config/)")
+        raise ConfigError(f"{what} {str(p)!r}: not found; allowed: a path to a YAML file "
+                          f"({hint})")
     try:
         data = yaml.safe_load(p.read_text())
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ConfigError(f"config file {str(p)!r}: not valid YAML{where}; allowed: a YAML "
+        raise ConfigError(f"{what} {str(p)!r}: not valid YAML{where}; allowed: a YAML "
                           f"mapping") from None
     except UnicodeDecodeError:
-        raise ConfigError(f"config file {str(p)!r}: not a text file; allowed: a YAML mapping") \
+        raise ConfigError(f"{what} {str(p)!r}: not a text file; allowed: a YAML mapping") \
             from None
     if not isinstance(data, dict):
-        raise ConfigError(f"config file {str(p)!r}: holds {type(data).__name__}, not a mapping; "
+        raise ConfigError(f"{what} {str(p)!r}: holds {type(data).__name__}, not a mapping; "
                           f"allowed: a YAML mapping of fields")
     return data
 

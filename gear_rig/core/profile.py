@@ -97,17 +97,15 @@ class Profile:
 
     @classmethod
     def load(cls, path) -> "Profile":
-        """A profile file (YAML, module docstring)."""
-        import yaml
+        """A profile file (YAML, module docstring); a bare name not found here is looked up
+        among the presets (``config/profile_*.yaml``)."""
+        from .config import read_yaml
         p = Path(path)
-        if not p.is_file():
-            raise ConfigError(f"profile: {str(path)!r} is not allowed (no such file); allowed: "
-                              f"a YAML profile file")
-        try:
-            d = yaml.safe_load(p.read_text())
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"profile: {str(path)!r} is not valid YAML ({exc})") from None
-        return cls.from_dict(d or {})
+        if not p.is_file() and p.parent == Path("."):
+            from .rig import config_dir
+            q = config_dir() / p.name
+            p = q if q.is_file() else p
+        return cls.from_dict(read_yaml(p, "profile", "or a preset: config/profile_*.yaml"))
 
     @classmethod
     def ramp(cls, v0: float, v1: float, duration: float, start: float = 0.0,

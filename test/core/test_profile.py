@@ -40,11 +40,13 @@ def test_profile_file(tmp_path):
     f.write_text("speed: [[0, 100], [2, 200]]\nrebuild_rad_s: 5\n")
     p = Profile.load(f)
     assert p.speed == ((0.0, 100.0), (2.0, 200.0)) and p.rebuild_rad_s == 5
-    with pytest.raises(ConfigError, match="no such file"):
+    with pytest.raises(ConfigError, match="profile .*missing.yaml.*not found"):
         Profile.load(tmp_path / "missing.yaml")
     f.write_text("speed: [[0, 100], [2, 200]\n")
-    with pytest.raises(ConfigError, match="not valid YAML"):
+    with pytest.raises(ConfigError, match="profile .* not valid YAML at line"):
         Profile.load(f)
+    p = Profile.load("profile_run_up.yaml")                 # a preset by name
+    assert p.speed[0][1] < p.speed[-1][1]
 
 
 @pytest.fixture(scope="module")

@@ -108,6 +108,10 @@ def plan(scenario: str, runs: int, duration: float, seed: int = 0, model: str = 
             raise ConfigError(f"--fault {i}: {f!r} is not allowed; allowed: a JSON object with "
                               f"'type' and its fields")
     sets = sets or {}
+    for key in ("speed", "torque"):
+        if key in sets and profile is not None and (profile.get(key) or ()):
+            raise ConfigError(f"--set {key}: not allowed with a --profile that has a {key} "
+                              f"track; allowed: one of the two")
     out = []
     for i in range(runs):
         rng = np.random.default_rng([seed, i])

@@ -39,6 +39,15 @@ def test_bad_plans_name_the_parameter(sets, faults, match):
         dataset.plan("running", 2, 0.2, sets=dataset.parse_set(sets), faults=faults, **KW)
 
 
+def test_set_and_profile_tracks_do_not_both_set_the_speed():
+    prof = {"speed": [[0, 300], [1, 400]]}
+    with pytest.raises(ConfigError, match="--set speed: not allowed with a --profile"):
+        dataset.plan("running", 1, 0.2, sets=dataset.parse_set(["speed=350"]), profile=prof,
+                     **KW)
+    assert dataset.plan("running", 1, 0.2, sets=dataset.parse_set(["torque=50"]),
+                        profile=prof, **KW)[0].torque == 50
+
+
 def test_bad_speed_and_runs():
     with pytest.raises(Rejected, match="--set speed"):
         dataset.plan("running", 1, 0.2, sets=dataset.parse_set(["speed=-3"]), **KW)

@@ -95,6 +95,7 @@ class Monitor:
         self.baseline: dict = {}
         self.abnormal = 0
         self.alarm_time: float | None = None
+        self.gaps = 0                            # stream gaps seen (lost blocks)
 
     def reset(self) -> None:
         """Forget the buffer, the baseline and the alarm (a new machine or a repair)."""
@@ -102,7 +103,8 @@ class Monitor:
 
     def feed(self, cols: dict) -> list[Report]:
         """Append a block's columns (``time`` or ``sample_index``, ``pinion_angle``, ``speed``,
-        the channel); returns the reports of the updates now due."""
+        the channel); returns the reports of the updates now due.  A gap in the time (lost
+        blocks) empties the window: no update spans it."""
         missing = [c for c in self.cols if c not in cols]
         if missing:
             raise ConfigError(f"monitor: DAQ block without column(s) {', '.join(missing)}; "
@@ -113,6 +115,9 @@ class Monitor:
             return []
         if t[0] < self.t_end:                    # the stream restarted: start afresh
             self.reset()
+        elif t[0] > self.t_end + 1.5 / self.fs and self.t_end > -math.inf:
+            self.gaps += 1                       # samples lost: the window restarts after
+            self.cols = {k: np.zeros(0) for k in self.cols}    # the gap (no TSA across it)
         for k in self.cols:
             self.cols[k] = np.concatenate([self.cols[k], np.asarray(cols[k], float)])[-self.n_win:]
         self.t_end = float(t[-1])

@@ -99,7 +99,7 @@ class MonitorNode(Node):
         values = {**{k: f"{v:.6g}" for k, v in r.values.items()},
                   **{f"baseline:{k}": f"{m:.6g}" for k, (m, _) in r.baseline.items()},
                   "alarm_time": "" if self.monitor.alarm_time is None else
-                  f"{self.monitor.alarm_time:.6f}"}
+                  f"{self.monitor.alarm_time:.6f}", "stream_gaps": str(self.monitor.gaps)}
         arr = DiagnosticArray()
         sec, ns = divmod(int(round(r.time * _NS)), _NS)
         arr.header.stamp.sec, arr.header.stamp.nanosec = int(sec), int(ns)

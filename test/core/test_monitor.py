@@ -1,5 +1,6 @@
 """gear_rig.core.monitor: the baseline monitor on the simulated pair (elastic instance 1, 500 rad/s,
 the running scenario's bearing accelerometer with its noise and 10 kHz anti-aliasing)."""
+import numpy as np
 import pytest
 
 from gear_rig.core import rig as rig_mod
@@ -54,3 +55,19 @@ def test_settings_and_missing_columns_named():
     with pytest.raises(ConfigError, match="pinion_angle"):
         Monitor(51200.0, 70).feed({"time": [0.0], "speed": [1.0],
                                    "acc.input_bearing.z": [0.0]})
+
+
+def test_a_gap_in_the_stream_restarts_the_window():
+    fs, n = 51200.0, 512
+    m = Monitor(fs, 70, MonitorSettings(settle_s=0.0, window_s=0.05, update_s=0.01,
+                                        baseline_s=0.02))
+    t = np.arange(1, 200 * n + 1) / fs
+    cols = {"time": t, "speed": np.full(t.size, 500.0), "pinion_angle": 500.0 * t,
+            "acc.input_bearing.z": np.sin(70 * 500.0 * t)}
+    blocks = [{k: v[i:i + n] for k, v in cols.items()} for i in range(0, t.size, n)]
+    for b in blocks[:100] + blocks[120:]:                    # 20 blocks lost
+        m.feed(b)
+    assert m.gaps == 1
+    t_gap = blocks[120]["time"][0]
+    after = [r for r in m.history if r.time >= t_gap]
+    assert after and after[0].time >= t_gap + 0.05 - 1.0 / fs   # a whole window after it

@@ -169,14 +169,24 @@ def steady_point(stepper, f_mesh: float, torque: float, teeth: int, bearing: int
 _WORKER: dict = {}
 
 
+FAST_SUBSTEPS = 2
+"""Internal steps per output sample of the fast integrator in sweeps.  One step per 51.2 kHz
+sample resolves the time-varying mesh stiffness too coarsely at high mesh frequencies: on the
+instance-1 RGM pair at 6133 Hz (8.3 samples a mesh period) the DTE RMS is +2.81 % from the
+reference converged at 16 sub-steps, +0.59 % with 2 and +0.15 % with 3 (the modal cut-off makes
+no difference there: 25, 40 and 60 kHz agree within 0.01 %); at 8800 Hz +0.36 % with 1, +0.06 %
+with 2.  Output samples are picked, not filtered, as for the reference."""
+
+
 def make_stepper(cfg, kind, sample_rate, cutoff_hz, damping, integrator="fast", substeps=None):
-    """The model and a :class:`Stepper` (fast, or the reference with ``substeps``) for sweeps."""
+    """The model and a :class:`Stepper` for sweeps: fast (``substeps`` default
+    :data:`FAST_SUBSTEPS`) or the reference (``substeps`` per output sample)."""
     from . import model as model_mod
     from .stepper import Stepper
     mdl = model_mod.build(cfg, kind)
     op = cfg.operating
-    extra = {"cutoff_hz": cutoff_hz} if integrator == "fast" else \
-        {"substeps": substeps, "antialias": False}
+    extra = {"cutoff_hz": cutoff_hz, "substeps": substeps or FAST_SUBSTEPS, "antialias": False} \
+        if integrator == "fast" else {"substeps": substeps, "antialias": False}
     st = Stepper(mdl, sample_rate=sample_rate, speed=op.speed, power=op.power,
                  damping=damping, integrator=integrator, **extra)
     return mdl, st

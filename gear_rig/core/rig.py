@@ -397,11 +397,11 @@ class Rig:
         self.imu_decimation = int(imu_decimation)
         self.hits: list = []
         self.node_cache: dict = {}
+        self.estopped = False                # command/estop engaged (estop / rearm)
 
     # -- commands ----------------------------------------------------------------------------
-    estopped = False
-
-    def _armed(self, field_: str, value) -> None:
+    def check_armed(self, field_: str, value) -> None:
+        """:class:`Rejected` (naming ``field_``) while the emergency stop is engaged."""
         if self.estopped:
             raise Rejected(field_, value, "no speed or torque commands while the emergency "
                            "stop is engaged (command/estop false re-arms)")
@@ -410,7 +410,7 @@ class Rig:
         """Speed set-point (rad/s) as a drive follows it: a ramp from the current speed at
         ``rate`` rad/s^2 (0: a step at the next block); ends a profile's speed track."""
         v = check_speed(value)
-        self._armed("command/speed.data", value)
+        self.check_armed("command/speed.data", value)
         if rate <= 0:
             return self.set_speed(v)
         t0, v0 = self.stepper.time, self.stepper.speed
@@ -437,7 +437,7 @@ class Rig:
     def set_speed(self, value) -> float:
         """Speed set-point (rad/s) from the next block on; ends a profile's speed track."""
         v = check_speed(value)
-        self._armed("command/speed.data", value)
+        self.check_armed("command/speed.data", value)
         if self.profile is not None and self.profile.speed:
             self.profile = replace(self.profile, speed=())
         self.stepper.set_operating(speed=v)
@@ -446,7 +446,7 @@ class Rig:
     def set_torque(self, value) -> float:
         """Input torque (N m) from the next block on; ends a profile's torque track."""
         v = check_torque(value)
-        self._armed("command/torque.data", value)
+        self.check_armed("command/torque.data", value)
         if self.profile is not None and self.profile.torque:
             self.profile = replace(self.profile, torque=())
         self.stepper.set_operating(torque=v)

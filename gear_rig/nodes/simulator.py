@@ -276,7 +276,7 @@ class Simulator(Node):
         self.counts["commands"] += 1
         try:
             v = (rig_mod.check_speed if what == "speed" else rig_mod.check_torque)(value)
-            self.rig._armed(f"command/{what}.data", value)
+            self.rig.check_armed(f"command/{what}.data", value)
         except rig_mod.Rejected as exc:
             self.counts["commands_rejected"] += 1
             self._reject(exc)

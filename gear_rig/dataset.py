@@ -267,8 +267,7 @@ class _Messages:
         g = lambda n: ts.types[n]  # noqa: E731
         self.String, self.Clock = g("std_msgs/msg/String"), g("rosgraph_msgs/msg/Clock")
         self.Time, self.Header = g("builtin_interfaces/msg/Time"), g("std_msgs/msg/Header")
-        self.Imu, self.JS = g("sensor_msgs/msg/Imu"), g("sensor_msgs/msg/JointState")
-        self.Q, self.V3 = g("geometry_msgs/msg/Quaternion"), g("geometry_msgs/msg/Vector3")
+        self.JS = g("sensor_msgs/msg/JointState")
         self.DA = g("diagnostic_msgs/msg/DiagnosticArray")
         self.DS, self.KV = g("diagnostic_msgs/msg/DiagnosticStatus"), \
             g("diagnostic_msgs/msg/KeyValue")
@@ -283,23 +282,9 @@ class _Messages:
     def clock(self, t: float):
         return self.Clock(clock=self.stamp(t))
 
-    def imu(self, t: float, name: str, v, var):
-        cov = np.zeros(9)
-        cov[0::4] = var
-        no = np.zeros(9)
-        no[0] = -1.0
-        return self.Imu(header=self.Header(stamp=self.stamp(t), frame_id=name),
-                        orientation=self.Q(x=0.0, y=0.0, z=0.0, w=1.0),
-                        orientation_covariance=no,
-                        angular_velocity=self.V3(x=0.0, y=0.0, z=0.0),
-                        angular_velocity_covariance=no.copy(),
-                        linear_acceleration=self.V3(x=float(v[0]), y=float(v[1]),
-                                                    z=float(v[2])),
-                        linear_acceleration_covariance=cov)
-
     def imu_cdr(self, times, name: str, vals, var) -> list:
         """CDR bytes of the Imu messages of one sensor's samples (the layout
-        ``serialize_cdr`` gives, packed directly: ~10x faster; a test compares them)."""
+        ``serialize_cdr`` gives, packed directly: ~10x faster; test_dataset compares them)."""
         fid = name.encode() + b"\0"
         body = np.zeros((len(times), 37))
         body[:, 3] = 1.0                                 # orientation w

@@ -106,7 +106,7 @@ class RigHarness:
         self.node.create_subscription(String, "rig/info", self._on_info, common.latched_qos())
         self.node.create_subscription(String, "fault/state", self._on_truth,
                                       common.latched_qos())
-        self._pubs: dict = {}
+        self._pubs: dict = {}                 # commands and faults: made, matched at start
         for topic, cls in (watch or {}).items():
             self.watch(topic, cls)
         self._thread = threading.Thread(target=self._spin, daemon=True)
@@ -240,9 +240,6 @@ class RigHarness:
                     f"time {until:.3f} s; came one at {ts:.3f} s: {_short(m)}")
 
     # -- commands and faults -----------------------------------------------------------------
-    def _pub(self, topic: str, cls):
-        return self._pubs[topic]                  # made (and matched) at the start
-
     def inject_fault(self, spec: dict, at: float | None = None) -> dict:
         """Inject a fault (a :mod:`gear_rig.core.faults` spec dict) with onset at simulation
         time ``at`` (default: now; a time already past when it arrives becomes the arrival
@@ -251,7 +248,7 @@ class RigHarness:
         spec = dict(spec)
         if at is not None:
             spec["onset_s"] = float(at)
-        self._pub("fault/inject", String).publish(String(data=json.dumps(spec)))
+        self._pubs["fault/inject"].publish(String(data=json.dumps(spec)))
         return spec
 
     def ground_truth(self, timeout: float = 10.0) -> dict:
@@ -266,15 +263,15 @@ class RigHarness:
 
     def command_speed(self, value: float) -> None:
         from std_msgs.msg import Float64
-        self._pub("command/speed", Float64).publish(Float64(data=float(value)))
+        self._pubs["command/speed"].publish(Float64(data=float(value)))
 
     def command_torque(self, value: float) -> None:
         from std_msgs.msg import Float64
-        self._pub("command/torque", Float64).publish(Float64(data=float(value)))
+        self._pubs["command/torque"].publish(Float64(data=float(value)))
 
     def estop(self, engage: bool = True) -> None:
         from std_msgs.msg import Bool
-        self._pub("command/estop", Bool).publish(Bool(data=bool(engage)))
+        self._pubs["command/estop"].publish(Bool(data=bool(engage)))
 
     # -- teardown ----------------------------------------------------------------------------
     def close(self) -> dict:

@@ -104,3 +104,27 @@ def test_cli_error_is_one_line(tmp_path):
     assert out.returncode == 2 and out.stderr.count("\n") == 1
     assert "--set speed" in out.stderr and "Traceback" not in out.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_packed_imu_bytes_equal_serialize_cdr():
+    """The dataset packs Imu CDR directly; the bytes are the typestore serializer's."""
+    from gear_rig.io.bag import jazzy_typestore
+    ts = jazzy_typestore()
+    T = ts.types
+    m = dataset._Messages(ts)
+    for name in ("input_bearing", "ab", "abc", "x" * 7):
+        for t in (0.0, 1.25, 123.000001953):
+            v, var = [1.0, 2.5, -3.0], [0.1, 0.2, -1.0]
+            cov, no = np.zeros(9), np.zeros(9)
+            cov[0::4], no[0] = var, -1.0
+            sec, ns = divmod(int(round(t * 1e9)), 10**9)
+            msg = T["sensor_msgs/msg/Imu"](
+                header=T["std_msgs/msg/Header"](
+                    stamp=T["builtin_interfaces/msg/Time"](sec=sec, nanosec=ns), frame_id=name),
+                orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
+                orientation_covariance=no, angular_velocity=T["geometry_msgs/msg/Vector3"](
+                    x=0.0, y=0.0, z=0.0), angular_velocity_covariance=no.copy(),
+                linear_acceleration=T["geometry_msgs/msg/Vector3"](x=v[0], y=v[1], z=v[2]),
+                linear_acceleration_covariance=cov)
+            want = bytes(ts.serialize_cdr(msg, "sensor_msgs/msg/Imu"))
+            assert m.imu_cdr([t], name, np.array([v]), var)[0] == want, (name, t)

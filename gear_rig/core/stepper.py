@@ -52,7 +52,6 @@ DEFAULT_CUTOFF_HZ = 25e3      # below the 25.6 kHz Nyquist of 51.2 kHz (bench_st
 DEFAULT_RATE = 51200.0
 RESIDUAL_SHIFT = -(TWO_PI * 100.0) ** 2      # rad^2/s^2, regularises the free body's K
 CHUNK = 4096                                   # internal steps per kernel call
-OUT_DTYPE = np.float64       # float32 was 5 % faster but broke the 1e-9 closed-form checks
 FLUSH = 1e-200                                 # states below this are set to 0 per chunk
 
 
@@ -200,7 +199,7 @@ def _contact_sets(s1, s2, k1, k2, g11, g12, g21, g22, sgn):
 
 
 def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, frac, kappa,
-                 has_mesh, ext_step, ext_c, ext_r, CT, CRT, X_out, W_out, F_out, sgn):
+                 has_mesh, ext_step, ext_c, ext_r, CRT, X_out, W_out, F_out, sgn):
     """One chunk of steps (compiled by numba; :func:`_kernel_py` is the same in numpy).
 
     ``x`` (2 nc): real parts then imaginary parts of the complex modal coordinates; ``w`` the
@@ -213,13 +212,15 @@ def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, f
     complementarity solved exactly by trying the active sets (both, stage 1, stage 2, none).
     Short single-purpose loops over zero-based views, so that they vectorise.
 
-    ``ecoef`` (12, nc): real and imaginary parts of E, KE, E_1, E_2, W_1, W_2.  ``tabs`` (2, N+1,
-    2 nc): the input ``b`` and output ``c`` vectors of the contact point over the body angle
-    (real parts, then imaginary).  ``rtabs`` (5, N+1, nr): for the real block, ``E_i^T c``,
-    ``W_i b`` and ``c``.  ``stabs`` (bodies, N+1, 8): ``s_1, s_2, s_end`` constants, ``G_11,
+    ``ecoef`` (12, nc): real and imaginary parts of E, KE, E_1, E_2, W_1, W_2.  ``tabs`` (bodies,
+    N+1, 4, L): per body, the input ``b`` (real, imaginary) and output ``c`` (real, imaginary)
+    vectors of the contact point for its own ``L`` coordinates over its angle, one row a
+    contiguous 4 L block (one table a body, not the bodies' columns side by side: 7-9 % faster
+    on instance 1, the rows stream from cache in order).  ``rtabs`` (5, N+1, nr): for the real
+    block, ``E_i^T c``, ``W_i b`` and ``c``.  ``stabs`` (bodies, N+1, 8): ``s_1, s_2, s_end`` constants, ``G_11,
     G_12, G_21`` (at stage 1), ``G_22`` (at stage 2), residual compliance (end).  ``idx``/
-    ``frac`` (bodies, n, 3): table rows of stage 1, stage 2, end.  ``CT``/``CRT``: the ``c``
-    tables (hammer steps only)."""
+    ``frac`` (bodies, n, 3): table rows of stage 1, stage 2, end.  ``CRT``: the real block's
+    ``c`` table (hammer steps only)."""
     nb = coff.shape[0] - 1
     nc = x.shape[0] // 2
     nr = w.shape[0]
@@ -276,19 +277,19 @@ def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, f
                 i2 = idx[b, k, 1]
                 f2 = frac[b, k, 1]
                 L = coff[b + 1] - coff[b]
-                for o in range(0, 2 * nc, max(nc, 1)):
-                    lo = o + coff[b]
+                for h in range(2):
+                    lo = h * nc + coff[b]
                     hi = lo + L
-                    ta, tb, out = tabs[1, i1, lo:hi], tabs[1, i1 + 1, lo:hi], c1[lo:hi]
+                    ta, tb, out = tabs[b, i1, 2 + h, :L], tabs[b, i1 + 1, 2 + h, :L], c1[lo:hi]
                     for j in range(L):
                         out[j] = ta[j] + f1 * (tb[j] - ta[j])
-                    ta, tb, out = tabs[1, i2, lo:hi], tabs[1, i2 + 1, lo:hi], c2[lo:hi]
+                    ta, tb, out = tabs[b, i2, 2 + h, :L], tabs[b, i2 + 1, 2 + h, :L], c2[lo:hi]
                     for j in range(L):
                         out[j] = ta[j] + f2 * (tb[j] - ta[j])
-                    ta, tb, out = tabs[0, i1, lo:hi], tabs[0, i1 + 1, lo:hi], b1[lo:hi]
+                    ta, tb, out = tabs[b, i1, h, :L], tabs[b, i1 + 1, h, :L], b1[lo:hi]
                     for j in range(L):
                         out[j] = ta[j] + f1 * (tb[j] - ta[j])
-                    ta, tb, out = tabs[0, i2, lo:hi], tabs[0, i2 + 1, lo:hi], b2[lo:hi]
+                    ta, tb, out = tabs[b, i2, h, :L], tabs[b, i2 + 1, h, :L], b2[lo:hi]
                     for j in range(L):
                         out[j] = ta[j] + f2 * (tb[j] - ta[j])
                 for r in range(roff[b], roff[b + 1]):
@@ -352,10 +353,10 @@ def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, f
                 ie = idx[b, k, 2]
                 fe = frac[b, k, 2]
                 L = coff[b + 1] - coff[b]
-                for o in range(0, 2 * nc, max(nc, 1)):
-                    lo = o + coff[b]
+                for h in range(2):
+                    lo = h * nc + coff[b]
                     hi = lo + L
-                    ta, tb, out = tabs[1, ie, lo:hi], tabs[1, ie + 1, lo:hi], c1[lo:hi]
+                    ta, tb, out = tabs[b, ie, 2 + h, :L], tabs[b, ie + 1, 2 + h, :L], c1[lo:hi]
                     for j in range(L):
                         out[j] = ta[j] + fe * (tb[j] - ta[j])
                 for r in range(roff[b], roff[b + 1]):
@@ -380,15 +381,19 @@ def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, f
 
 
 def _kernel_py(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, frac, kappa,
-               has_mesh, ext_step, ext_c, ext_r, CT, CRT, X_out, W_out, F_out, sgn):
+               has_mesh, ext_step, ext_c, ext_r, CRT, X_out, W_out, F_out, sgn):
     """:func:`_kernel_loop` in numpy (vectorised over the modes of each step)."""
     nc = x.shape[0] // 2
     nb = len(coff) - 1
     E, KE, E1, E2, W1, W2 = (ecoef[2 * q] + 1j * ecoef[2 * q + 1] for q in range(6))
-    Bc = tabs[0, :, :nc] + 1j * tabs[0, :, nc:]
-    Cc = tabs[1, :, :nc] + 1j * tabs[1, :, nc:]
+    Bc = np.zeros((tabs.shape[1], nc), dtype=complex)
+    Cc = np.zeros((tabs.shape[1], nc), dtype=complex)
+    for b in range(nb):
+        L = coff[b + 1] - coff[b]
+        Bc[:, coff[b]:coff[b + 1]] = tabs[b, :, 0, :L] + 1j * tabs[b, :, 1, :L]
+        Cc[:, coff[b]:coff[b + 1]] = tabs[b, :, 2, :L] + 1j * tabs[b, :, 3, :L]
     tc = [Cc * E1, Cc * E2, Bc * W1, Bc * W2, Cc]
-    CTc = CT[:, :nc] + 1j * CT[:, nc:]
+    CTc = Cc
     body = np.zeros(nc, dtype=np.int64)
     rbody = np.zeros(w.shape[0], dtype=np.int64)
     for b in range(nb):
@@ -768,8 +773,6 @@ class ModalIntegrator:
         self._build_tables(speed)
         # real-arithmetic output map: Re(xi . Oc) = [Re xi, Im xi] @ O2
         self.O2 = np.concatenate([self.Oc.real.T, -self.Oc.imag.T], axis=0)
-        self.O2T = np.ascontiguousarray(self.O2.T)
-        self.O2_32 = self.O2.astype(np.float32)
 
     def _build_tables(self, speed):
         """Kernel tables over the body angle (see :func:`_kernel_loop`)."""
@@ -777,11 +780,14 @@ class ModalIntegrator:
         Bc, Cc, BR, CR = self._Bc, self._Cc, self.BRt, self.CRt
         rows = Bc.shape[0]
         nb = len(self.bodies)
-        split = lambda a: np.concatenate([a.real, a.imag], axis=-1)  # noqa: E731
-        self.tabs = np.ascontiguousarray(np.stack([split(Bc), split(Cc)]))
         self.rtabs = np.ascontiguousarray(np.stack([
             CR @ rc["E1"], CR @ rc["E2"], BR @ rc["W1"].T, BR @ rc["W2"].T, CR]))
-        self.CT, self.CRT = self.tabs[1], self.rtabs[4]
+        self.CRT = self.rtabs[4]
+        L = max([int(b - a) for a, b in zip(self.coff[:-1], self.coff[1:])] + [1])
+        self.tabs = np.zeros((nb, rows, 4, L))
+        for b, (c0, c1) in enumerate(zip(self.coff[:-1], self.coff[1:])):
+            for h, t in enumerate((Bc.real, Bc.imag, Cc.real, Cc.imag)):
+                self.tabs[b, :, h, :c1 - c0] = t[:, c0:c1]
         self.ecoef = np.zeros((12, self.nc))
         for q, name in enumerate(("E", "KE", "E1", "E2", "W1", "W2")):
             if name != "KE":                       # KE: set with the loads
@@ -1028,7 +1034,7 @@ class ModalIntegrator:
             kappa = np.zeros((n, 3))
         fs = sample_rate or 1.0 / self.dt
         ext_step, ext_c, ext_r, hsum, yft = self._hit_inputs(hits, steps, fs)
-        X = np.empty((n, 2 * self.nc), dtype=OUT_DTYPE)
+        X = np.empty((n, 2 * self.nc))
         W = np.empty((n, self.nr))
         Fo = np.empty(n)
         x = np.concatenate([self.xi.real, self.xi.imag])
@@ -1037,7 +1043,7 @@ class ModalIntegrator:
         self.F = float(kern(n, x, w, self.ecoef, self.tabs, self.ER, self.KER, self.rtabs,
                             self.stabs, self.coff, self.roff, np.ascontiguousarray(idx),
                             np.ascontiguousarray(frac), np.ascontiguousarray(kappa),
-                            bool(self.has_mesh), ext_step, ext_c, ext_r, self.CT, self.CRT,
+                            bool(self.has_mesh), ext_step, ext_c, ext_r, self.CRT,
                             X, W, Fo, self._contact_sign()))
         # decayed modal states would sink into subnormal numbers, ~10x slower arithmetic
         # (measured after a hammer hit): flush them, far below any physical amplitude
@@ -1055,8 +1061,7 @@ class ModalIntegrator:
     def _outputs(self, Xi, W, Fo, idx, frac):
         if self.eq.outputs is None:
             return np.zeros((len(Fo), 0))
-        y = (Xi @ (self.O2_32 if Xi.dtype == np.float32 else self.O2)).astype(np.float64) \
-            if self.nc else np.zeros((len(Fo), self.O2.shape[1]))
+        y = Xi @ self.O2 if self.nc else np.zeros((len(Fo), self.O2.shape[1]))
         if self.nr:
             y += W @ self.OR.T
         y += self.y0

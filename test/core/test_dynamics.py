@@ -260,6 +260,26 @@ def test_numba_and_numpy_kernels_agree(rgm_pair):
     assert np.allclose(a.bearing_acc, b.bearing_acc, rtol=1e-9, atol=1e-9)
 
 
+@pytest.mark.skipif("numba" not in kernel_names(), reason="numba not installed")
+def test_kernels_agree_on_an_elastic_pair_with_unequal_bodies(preset):
+    """Coarse elastic pair whose bodies keep different numbers of modes (19 and 15 at 12 kHz):
+    the per-body tables are padded to the larger body; a hit on the gear's rim."""
+    cfg = config.load(preset("instance1"), [
+        "pinion.web.radial_elements=2", "pinion.web.circumferential_elements=16",
+        "pinion.rim.nodes=16", "gear.web.radial_elements=2",
+        "gear.web.circumferential_elements=24", "gear.rim.nodes=24", "gear.web.thickness=0.02"])
+    m = model.build(cfg, "elastic")
+    hit = [Hit(50, int(m.gear_node), "u_y", 200.0, 2e-4)]
+    sa = Stepper(m, speed=500.0, power=5e4, cutoff_hz=12e3, kernel="numba")
+    counts = np.diff(sa.integ.coff)
+    assert counts[0] != counts[1]
+    a = sa.step(300, hammer=hit)
+    b = Stepper(m, speed=500.0, power=5e4, cutoff_hz=12e3, kernel="numpy").step(300, hammer=hit)
+    assert np.allclose(a.dte, b.dte, rtol=1e-10, atol=0)
+    assert np.allclose(a.bearing_acc, b.bearing_acc, rtol=1e-9, atol=1e-9)
+    assert np.abs(a.bearing_acc).max() > 1.0                  # the hit is seen
+
+
 def test_bearing_acceleration_is_seen_from_the_stationary_frame():
     """A node displaced by a constant u_y in a frame turning at W: seen from the stationary frame
     it runs round a circle, so its acceleration is W^2 u towards the axis."""

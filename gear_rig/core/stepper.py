@@ -475,8 +475,35 @@ def _table_terms_py(y, Fo, idx, frac, tabs):
         y += Fo[:, None] * (t0 + f * (tabs[b][i + 1] - t0))
 
 
+def _cells_loop(x, scale, n, i_out, f_out):
+    """Periodic table cells: ``p = x scale``, row ``floor(p) mod n``, fraction ``p - floor(p)``
+    (compiled by numba)."""
+    for k in range(x.shape[0]):
+        p = x[k] * scale
+        fl = math.floor(p)
+        i_out[k] = int(fl) % n
+        f_out[k] = p - fl
+
+
+def _cells_py(x, scale, n, i_out, f_out):
+    p = x * scale
+    fl = np.floor(p)
+    i_out[:] = np.mod(fl.astype(np.int64), n)
+    f_out[:] = p - fl
+
+
+def cells(x, period: float, n: int, kernel: str = "numpy"):
+    """Row ``i`` and fraction ``f`` of ``x`` in a table of ``n`` cells over one ``period``
+    (row ``n`` repeats row 0): ``x = (i + f) period / n`` modulo the period."""
+    x = np.ascontiguousarray(x, dtype=float).ravel()
+    i, f = np.empty(x.shape, dtype=np.int64), np.empty(x.shape)
+    (_compiled_cells() if kernel == "numba" else _cells_py)(x, n / period, n, i, f)
+    return i, f
+
+
 _KERNEL_NB = None
 _TABLE_NB = None
+_CELLS_NB = None
 
 
 def _compiled():
@@ -486,6 +513,13 @@ def _compiled():
         _KERNEL_NB = _numba.njit(cache=True, fastmath=True)(_kernel_loop)
         _TABLE_NB = _numba.njit(cache=True, fastmath=True)(_table_terms_loop)
     return _KERNEL_NB
+
+
+def _compiled_cells():
+    global _CELLS_NB
+    if _CELLS_NB is None:
+        _CELLS_NB = _numba.njit(cache=True)(_cells_loop)
+    return _CELLS_NB
 
 
 def kernel_names() -> tuple:
@@ -824,16 +858,12 @@ class ModalIntegrator:
         if getattr(self, "_ktab", None) is None:
             self._ktab = np.asarray(self.eq.mesh.k(np.arange(self.K_POINTS + 1) / self.K_POINTS),
                                     dtype=float)
-        p = np.mod(phase, 1.0) * self.K_POINTS
-        i = np.minimum(p.astype(np.int64), self.K_POINTS - 1)
-        f = p - i
-        return self._ktab[i] + f * (self._ktab[i + 1] - self._ktab[i])
+        i, f = cells(phase, 1.0, self.K_POINTS, self.kernel)
+        return (self._ktab[i] + f * (self._ktab[i + 1] - self._ktab[i])).reshape(np.shape(phase))
 
     def _table_pos_body(self, B, body_angles):
-        N = self.N
-        p = np.mod(body_angles, TWO_PI) * (N / TWO_PI)
-        i = np.minimum(p.astype(np.int64), N - 1)
-        return i, p - i
+        i, f = cells(body_angles, TWO_PI, self.N, self.kernel)
+        return i.reshape(np.shape(body_angles)), f.reshape(np.shape(body_angles))
 
     def _build_loads(self):
         """Constant-load inputs and static residual offsets for the current operating point."""
@@ -1258,6 +1288,8 @@ class Stepper:
         ns = len(out.sensor_names) if out else 0
         self._names = (out.bearing_names[:len(out.bearing_names) - ns], out.torsion_names,
                        out.rim_names, out.sensor_names) if out else ((), (), (), ())
+        self._bearing_ratio = np.unique([self.eq.bodies[b].ratio for b in out.bearing_body],
+                                        return_inverse=True) if out else (np.zeros(0), [])
         self.noise = dict(noise or {})
         self.rng = np.random.Generator(np.random.PCG64(seed))
         filt = self.substeps > 1 and antialias
@@ -1383,16 +1415,13 @@ class Stepper:
         Y = np.empty((len(th), n_y + 4))
         Y[:, :n_y] = y
         if nb:                               # bearing accelerations to the stationary frame
-            cs = {}
             o = sl["bearing"].start
-            for i, b in enumerate(out.bearing_body):
-                if b not in cs:
-                    ang = th * eq.bodies[b].ratio
-                    cs[b] = (np.cos(ang), np.sin(ang))
-                c, s_ = cs[b]
-                ay, az = y[:, o + 3 * i + 1], y[:, o + 3 * i + 2]
-                Y[:, o + 3 * i + 1] = c * ay - s_ * az
-                Y[:, o + 3 * i + 2] = s_ * ay + c * az
+            ratios, of = self._bearing_ratio                          # once per body
+            ang = th[:, None] * ratios[None, :]
+            c, s_ = np.cos(ang)[:, of], np.sin(ang)[:, of]            # (n, bearings)
+            ay, az = y[:, o + 1:o + 3 * nb:3], y[:, o + 2:o + 3 * nb:3]
+            Y[:, o + 1:o + 3 * nb:3] = c * ay - s_ * az
+            Y[:, o + 2:o + 3 * nb:3] = s_ * ay + c * az
         Y[:, n_y] = raw["F"]
         Y[:, n_y + 1] = raw["hammer"]
         Y[:, n_y + 2] = th

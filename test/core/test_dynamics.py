@@ -12,7 +12,7 @@ from scipy.signal import butter, sosfiltfilt
 from gear_rig.core import config, model
 from gear_rig.core.dynamics import (BodyEq, Equations, MeshEq, Newmark, OutputMap,
                                     bearing_rows, rayleigh, to_stationary)
-from gear_rig.core.stepper import Hit, ModalIntegrator, Stepper, kernel_names
+from gear_rig.core.stepper import Hit, ModalIntegrator, Stepper, cells, kernel_names
 
 TWO_PI = 2 * math.pi
 
@@ -342,3 +342,17 @@ def test_contact_loss_rebound_follows_the_closed_form():
     lin = ModalIntegrator(eq, dt, cutoff_hz=1e6, contact_loss=False)
     lin._set_z([np.concatenate([lin.bodies[0].Phi.T @ [0.0], lin.bodies[0].Phi.T @ [v0]])])
     assert np.min(lin.advance(n)["F"]) < -0.5 * wm * v0
+
+
+@pytest.mark.parametrize("kernel", kernel_names())
+def test_table_cells_are_periodic_rows_and_fractions(kernel):
+    """``x = (i + f) period / n`` modulo the period, also for negative and many-turn angles."""
+    period, n = 2 * math.pi, 64
+    x = np.array([0.0, 1e-3, period / n * 3.25, period - 1e-12, period, -0.1, -period / n * 2.5,
+                  5e4, -7.3e3])
+    i, f = cells(x, period, n, kernel)
+    assert np.all((0 <= i) & (i < n)) and np.all((0 <= f) & (f < 1))
+    back = (i + f) * period / n
+    assert np.allclose(np.mod(back - x + period / 2, period) - period / 2, 0.0, atol=1e-9)
+    assert (i[2], f[2]) == (3, pytest.approx(0.25))
+    assert (i[6], f[6]) == (n - 3, pytest.approx(0.5))

@@ -328,8 +328,21 @@ class FaultSet:
         """``k_faulty / k_m`` at mesh phases ``phase`` (cycles, cumulative) and times ``t`` (s),
         broadcast together; exactly 1.0 where no faulty tooth is in contact."""
         phase, t = np.broadcast_arrays(np.asarray(phase, dtype=float), np.asarray(t, dtype=float))
+        out = np.ones(phase.shape)
         if not self.stiffness_faults:
-            return np.ones(phase.shape)
+            return out
+        # only where a faulty tooth is in contact: pair n0 - k, k < n_lines, has that tooth
+        n0 = np.floor(phase)
+        n_lines = tooth_pair_contacts(0.0, self.eps_a, self.eps_b)[0].shape[-1]
+        sel = np.zeros(phase.shape, dtype=bool)
+        for f in self.stiffness_faults:
+            sel |= np.mod(n0 - f.tooth, self.z[f.body]) < n_lines
+        if sel.any():
+            out[sel] = self._contact_factor(phase[sel], t[sel])
+        return out
+
+    def _contact_factor(self, phase, t):
+        """:meth:`stiffness_factor` at phases where a faulty tooth may be in contact."""
         pair, c, w_lo, w_hi = tooth_pair_contacts(phase, self.eps_a, self.eps_b)
         if self.eps_b > 1e-12:
             share = (w_hi - w_lo) / self.eps_b

@@ -153,6 +153,24 @@ def test_spall_matches_a_brute_force_count_along_the_lines(beta):
     assert late.faults[0].width(100.0) == pytest.approx(0.7)       # to the profile's end
 
 
+@pytest.mark.parametrize("beta", [0.0, 12.0])
+def test_stiffness_factor_only_evaluates_where_a_faulty_tooth_is_in_contact(beta):
+    """The factor (evaluated only at phases where a faulty tooth may be in contact) equals the
+    contact-line evaluation at every phase: cracks and a spall on both bodies, z_p != z_g,
+    negative and many-cycle phases, a 2-D phase array."""
+    p = GearPair.from_deg(3e-3, 23, 41, 20.0, beta, 0.03)
+    fl = [F.ToothCrack(5, 0.6, onset_s=0.2, growth_per_s=0.3), F.ToothCrack(40, 0.4, body="gear"),
+          F.Spall(0, profile_start=0.1, profile_width=0.4, face_start=0.0, face_width=1.0,
+                  depth=0.5, body="gear")]
+    fs = F.FaultSet.for_pair(p, fl)
+    ph = np.linspace(-60.0, 23 * 41 + 7.0, 40001).reshape(-1, 1) + np.array([0.0, 0.21, 0.79])
+    t = np.linspace(0.0, 3.0, ph.shape[0])[:, None]
+    got = fs.stiffness_factor(ph, t)
+    full = fs._contact_factor(ph, np.broadcast_to(t, ph.shape))
+    assert np.array_equal(got, full)
+    assert (got < 1.0).mean() > 0.05
+
+
 def test_empty_faultset_and_displacement_only_faults_leave_the_stiffness_alone(pair):
     ph = np.linspace(0, 140, 1001)
     for fl in ([], [F.Eccentricity("pinion", 1e-5)], [F.BearingLoss("gear", "end", 0.5)]):

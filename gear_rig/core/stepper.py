@@ -1260,7 +1260,7 @@ class Stepper:
             Equations.from_model(model, damping, rim_points, sensors)
         cfg = model.config if model is not None else None
         op = cfg.operating if cfg is not None else None
-        self.speed_ = float(speed if speed is not None else (op.speed if op else 0.0))
+        self.speed_ = self._speed(speed if speed is not None else (op.speed if op else 0.0))
         self.torque_ = self._torque(self.speed_, power, torque,
                                     op.power if (op and power is None and torque is None)
                                     else None)
@@ -1298,7 +1298,19 @@ class Stepper:
         self.latency_samples = self.FIR_DELAY if filt else 0
 
     @staticmethod
+    def _speed(speed) -> float:
+        v = float(speed)
+        if not (math.isfinite(v) and v >= 0.0):
+            raise ModelError(f"speed: {speed!r} is not allowed; allowed: a finite value >= 0 "
+                             f"rad/s")
+        return v
+
+    @staticmethod
     def _torque(speed, power, torque, default_power):
+        for name, v, unit in (("torque", torque, "N m"), ("power", power, "W")):
+            if v is not None and not math.isfinite(float(v)):
+                raise ModelError(f"{name}: {v!r} is not allowed; allowed: a finite value "
+                                 f"({unit})")
         if torque is not None:
             return float(torque)
         p = power if power is not None else default_power
@@ -1329,9 +1341,7 @@ class Stepper:
         N m) from the next sample on; the torque is kept when only the speed changes.
         ``rebuild_rad_s``, ``loads_rad_s``: see :meth:`ModalIntegrator.set_operating` (the
         reference integrator is always exact)."""
-        sp_ = self.speed_ if speed is None else float(speed)
-        if sp_ < 0:
-            raise ModelError(f"speed: {speed!r} is not allowed; allowed: >= 0 rad/s")
+        sp_ = self.speed_ if speed is None else self._speed(speed)
         tq = self.torque_ if (power is None and torque is None) else \
             self._torque(sp_, power, torque, None)
         if (sp_, tq) == (self.speed_, self.torque_):

@@ -10,6 +10,7 @@ from scipy.integrate import solve_ivp
 from scipy.signal import butter, sosfiltfilt
 
 from gear_rig.core import config, model
+from gear_rig.core.errors import ModelError
 from gear_rig.core.dynamics import (BodyEq, Equations, MeshEq, Newmark, OutputMap,
                                     bearing_rows, rayleigh, to_stationary)
 from gear_rig.core.stepper import Hit, ModalIntegrator, Stepper, cells, kernel_names
@@ -356,3 +357,17 @@ def test_table_cells_are_periodic_rows_and_fractions(kernel):
     assert np.allclose(np.mod(back - x + period / 2, period) - period / 2, 0.0, atol=1e-9)
     assert (i[2], f[2]) == (3, pytest.approx(0.25))
     assert (i[6], f[6]) == (n - 3, pytest.approx(0.5))
+
+
+@pytest.mark.parametrize("kw", [{"speed": float("nan")}, {"speed": float("inf")},
+                                {"speed": -1.0}, {"torque": float("nan")},
+                                {"power": float("inf")}])
+def test_bad_operating_point_is_named(rgm_pair, kw):
+    """Not a deep numerical error: the parameter, its value and what is allowed."""
+    st = Stepper(rgm_pair, speed=500.0, power=5e4)
+    name = next(iter(kw))
+    with pytest.raises(ModelError, match=rf"^{name}: .* is not allowed; allowed: "):
+        st.set_operating(**kw)
+    with pytest.raises(ModelError, match=rf"^{name}: "):
+        Stepper(rgm_pair, **{"speed": 500.0, **kw})
+    assert st.speed == 500.0 and len(st.step(8)) == 8          # nothing was changed

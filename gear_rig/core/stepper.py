@@ -217,8 +217,9 @@ def _kernel_loop(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, f
     vectors of the contact point for its own ``L`` coordinates over its angle, one row a
     contiguous 4 L block (one table a body, not the bodies' columns side by side: 7-9 % faster
     on instance 1, the rows stream from cache in order).  ``rtabs`` (5, N+1, nr): for the real
-    block, ``E_i^T c``, ``W_i b`` and ``c``.  ``stabs`` (bodies, N+1, 8): ``s_1, s_2, s_end`` constants, ``G_11,
-    G_12, G_21`` (at stage 1), ``G_22`` (at stage 2), residual compliance (end).  ``idx``/
+    block, ``E_i^T c``, ``W_i b`` and ``c``.  ``stabs`` (bodies, N+1, 8): ``s_1, s_2, s_end``
+    constants, ``G_11, G_12, G_21`` (at stage 1), ``G_22`` (at stage 2), residual compliance
+    (end).  ``idx``/
     ``frac`` (bodies, n, 3): table rows of stage 1, stage 2, end.  ``CRT``: the real block's
     ``c`` table (hammer steps only)."""
     nb = coff.shape[0] - 1

@@ -534,7 +534,10 @@ class Newmark:
         self.a = self._accel(self.q, self.v, h, k, self.f0)
 
     # ---------------------------------------------------------------- operating point
-    def set_operating(self, speed: float, torque: float) -> None:
+    def set_operating(self, speed: float, torque: float, rebuild_rad_s: float = 0.0,
+                      loads_rad_s: float = 0.0) -> None:
+        """New operating point from the current step on, always exact (the tolerances of
+        :meth:`gear_rig.core.stepper.ModalIntegrator.set_operating` are accepted and unused)."""
         speed, torque = float(speed), float(torque)
         if speed != self.speed:
             self.anchor = (self.step_index, float(self.angle(self.step_index))

@@ -413,11 +413,13 @@ class Rig:
         self.check_armed("command/speed.data", value)
         if rate <= 0:
             return self.set_speed(v)
-        t0, v0 = self.stepper.time, self.stepper.speed
-        track = ((t0, v0), (t0 + abs(v - v0) / rate, v))
-        p = self.profile or Profile()
-        self.profile = replace(p, speed=track)
+        self.profile = replace(self.profile or Profile(), speed=self._ramp_to(v, rate))
         return v
+
+    def _ramp_to(self, v: float, rate: float) -> tuple:
+        """Speed track from now and the current speed to ``v`` at ``rate`` rad/s^2."""
+        t0, v0 = self.stepper.time, self.stepper.speed
+        return (t0, v0), (t0 + abs(v - v0) / rate, v)
 
     def estop(self, decel: float) -> None:
         """Emergency stop: the input torque off at once, the pair braked to rest at ``decel``
@@ -425,9 +427,8 @@ class Rig:
         :meth:`rearm`."""
         if not (math.isfinite(decel) and decel > 0):
             raise Rejected("estop_decel_rad_s2", decel, "> 0 rad/s^2")
-        t0, v0 = self.stepper.time, self.stepper.speed
-        p = self.profile or Profile()
-        self.profile = replace(p, speed=((t0, v0), (t0 + v0 / decel, 0.0)), torque=((t0, 0.0),))
+        self.profile = replace(self.profile or Profile(), speed=self._ramp_to(0.0, decel),
+                               torque=((self.stepper.time, 0.0),))
         self.estopped = True
 
     def rearm(self) -> None:

@@ -56,6 +56,25 @@ class SensorSpec:
             return self.sensitivity
         return self.sensitivity_mv_per_g / 1000.0 / G0 if self.sensitivity_mv_per_g > 0 else 0.0
 
+    @property
+    def gain(self) -> float:
+        """Output units per m/s^2: ``volts_per_m_s2``, or 1 for a unity sensor."""
+        v = self.volts_per_m_s2
+        return v if v > 0 else 1.0
+
+    @property
+    def unit(self) -> str:
+        return "V" if self.volts_per_m_s2 > 0 else "m/s^2"
+
+    @property
+    def lsb(self) -> float:
+        """ADC step in output units (0: no ADC)."""
+        return 2.0 * self.adc_range / 2.0 ** int(self.adc_bits) if self.adc_range > 0 else 0.0
+
+    def noise_std(self, sample_rate: float) -> float:
+        """White-noise std per sample (m/s^2): ``noise_density sqrt(fs / 2)``."""
+        return self.noise_density * math.sqrt(0.5 * sample_rate)
+
     def check(self, sample_rate: float) -> None:
         if not isinstance(self.name, str) or not _NAME.match(self.name):
             raise Rejected("sensors", self.name, "names like [A-Za-z_][A-Za-z0-9_]*")
@@ -86,13 +105,10 @@ class SensorSpec:
     def describe(self, sample_rate: float) -> dict:
         """JSON-able spec + derived values (output unit, sensitivity, noise std, ADC lsb)."""
         d = dataclasses.asdict(self)
-        v = self.volts_per_m_s2
-        gain = v if v > 0 else 1.0
-        lsb = 2.0 * self.adc_range / 2.0 ** self.adc_bits if self.adc_range > 0 else 0.0
-        d.update(unit="V" if v > 0 else "m/s^2", volts_per_m_s2=v,
-                 sample_rate_hz=float(sample_rate),
-                 noise_std_m_s2=self.noise_density * math.sqrt(0.5 * sample_rate),
-                 lsb=lsb, lsb_m_s2=lsb / gain, full_scale_m_s2=self.adc_range / gain,
+        d.update(unit=self.unit, volts_per_m_s2=self.volts_per_m_s2,
+                 sample_rate_hz=float(sample_rate), noise_std_m_s2=self.noise_std(sample_rate),
+                 lsb=self.lsb, lsb_m_s2=self.lsb / self.gain,
+                 full_scale_m_s2=self.adc_range / self.gain,
                  mounting_peak_gain=math.hypot(1.0, self.mounting_q) if self.mounting_hz > 0
                  else 1.0)
         return {k: (int(x) if isinstance(x, np.integer) else x) for k, x in d.items()}
@@ -121,15 +137,12 @@ class Accelerometer:
         self.spec, self.fs = spec, float(sample_rate)
         self.cols = [AXES.index(a) for a in spec.axes]
         self.rng = np.random.Generator(np.random.PCG64(seed))
-        self.std = spec.noise_density * math.sqrt(0.5 * self.fs)   # m/s^2 per sample
-        v = spec.volts_per_m_s2
-        self.gain = v if v > 0 else 1.0
-        self.unit = "V" if v > 0 else "m/s^2"
+        self.std, self.gain, self.unit = spec.noise_std(self.fs), spec.gain, spec.unit
         self.sos = sig.butter(int(spec.aa_order), spec.bandwidth_hz, fs=self.fs, output="sos") \
             if spec.bandwidth_hz > 0 else None
         self.msos = mounting_sos(spec.mounting_hz, spec.mounting_q, self.fs) \
             if spec.mounting_hz > 0 else None
-        self.lsb = 2.0 * spec.adc_range / 2.0 ** int(spec.adc_bits) if spec.adc_range > 0 else 0.0
+        self.lsb = spec.lsb
         self.zi = self.zm = None                   # anti-aliasing / mounting filter states
         self.clipped = self.clipped_last = 0
 

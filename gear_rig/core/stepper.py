@@ -681,10 +681,8 @@ class ModalIntegrator:
         first = self.speed is None
         if speed != self.speed and not first:
             self.anchor = (self.step_index, float(self.angle(self.step_index)))
-        rebuild = first or abs(speed - self.model_speed) > rebuild_rad_s or \
-            (rebuild_rad_s == 0 and speed != self.model_speed)
-        loads = rebuild or torque != self.torque or abs(speed - self.load_speed) > loads_rad_s \
-            or (loads_rad_s == 0 and speed != self.load_speed)
+        rebuild = first or abs(speed - self.model_speed) > rebuild_rad_s
+        loads = rebuild or torque != self.torque or abs(speed - self.load_speed) > loads_rad_s
         z = self._z() if rebuild and not first else None
         self.speed, self.torque = speed, torque
         if rebuild:
@@ -1348,10 +1346,7 @@ class Stepper:
         if (sp_, tq) == (self.speed_, self.torque_):
             return
         self.speed_, self.torque_ = sp_, tq
-        if isinstance(self.integ, ModalIntegrator):
-            self.integ.set_operating(sp_, tq, rebuild_rad_s, loads_rad_s)
-        else:
-            self.integ.set_operating(sp_, tq)
+        self.integ.set_operating(sp_, tq, rebuild_rad_s, loads_rad_s)
 
     def reset(self, speed: float | None = None, power: float | None = None,
               torque: float | None = None) -> None:

@@ -185,10 +185,10 @@ def make_stepper(cfg, kind, sample_rate, cutoff_hz, damping, integrator="fast", 
     from .stepper import Stepper
     mdl = model_mod.build(cfg, kind)
     op = cfg.operating
-    extra = {"cutoff_hz": cutoff_hz, "substeps": substeps or FAST_SUBSTEPS, "antialias": False} \
-        if integrator == "fast" else {"substeps": substeps, "antialias": False}
+    extra = {"cutoff_hz": cutoff_hz, "substeps": substeps or FAST_SUBSTEPS} \
+        if integrator == "fast" else {"substeps": substeps}
     st = Stepper(mdl, sample_rate=sample_rate, speed=op.speed, power=op.power,
-                 damping=damping, integrator=integrator, **extra)
+                 damping=damping, integrator=integrator, antialias=False, **extra)
     return mdl, st
 
 

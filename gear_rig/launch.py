@@ -168,7 +168,7 @@ def run(args) -> int:
     print(f"gear-rig rig: scenario {scenario} ({args.model}), ROS_DOMAIN_ID={domain}, "
           f"bag {bag}", file=sys.stderr)
     old = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    children: dict[str, _Child] = {}
+    children: dict[str, procs.Child] = {}
     stopped: set = set()
     codes: dict = {}
     t0 = time.monotonic()
@@ -204,7 +204,7 @@ def run(args) -> int:
             if dead:
                 c = dead[0]
                 last = (c.tail(400).strip().splitlines() or [""])[-1]
-                failure = f"the {c.name} node stopped (exit status {c.p.returncode}); its " \
+                failure = f"the {c.name} node stopped (exit status {c.returncode}); its " \
                     f"log {c.log.name} ends: {last}"
                 break
             elapsed = time.monotonic() - t0

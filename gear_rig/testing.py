@@ -60,7 +60,7 @@ class RigHarness:
         self.env = {**os.environ, **procs.graph_env(self.domain_id, self.workdir / "ros_logs")}
         self.nodes: dict[str, procs.Child] = {}
         self.msgs: dict[str, list] = {}
-        self.stamps: dict[str, list] = {}
+        self.stamps: dict[str, list] = {}     # simulation time at which each message came
         self.sim_time = 0.0
         self.info = self.truth = None
         self.bag = self.workdir / "bag" if record else None
@@ -151,7 +151,7 @@ class RigHarness:
         def keep(m, lst=self.msgs[topic], st=self.stamps[topic]):
             with self._lock:
                 lst.append(m)
-                st.append((self.sim_time, time.monotonic()))
+                st.append(self.sim_time)
         self.node.create_subscription(msg_type, topic, keep,
                                       qos or self._common.reliable_qos(10000))
 
@@ -175,7 +175,7 @@ class RigHarness:
     def _fatal(self) -> bool:
         """The simulator stopped, or a node failed (exit status not 0)."""
         return not self.nodes["simulator"].alive() or any(
-            code not in (0, None) for _, code, _ in self.dead())
+            c.returncode not in (0, None) for c in self.nodes.values())
 
     def _state(self) -> str:
         out = [f"simulation time {self.sim_time:.3f} s"]
@@ -212,7 +212,7 @@ class RigHarness:
         while True:
             with self._lock:
                 new = list(zip(self.msgs[topic][i:], self.stamps[topic][i:]))
-            for m, (ts, _) in new:
+            for m, ts in new:
                 i += 1
                 if ts >= since and (predicate is None or predicate(m)):
                     return m
@@ -233,7 +233,7 @@ class RigHarness:
         until = self.sim_time if until is None else until
         with self._lock:
             pairs = list(zip(self.msgs.get(topic, []), self.stamps.get(topic, [])))
-        for m, (ts, _) in pairs:
+        for m, ts in pairs:
             if ts <= until and predicate(m):
                 raise RigExpectationError(
                     f"expected no {what or 'matching message'} on {topic} up to simulation "

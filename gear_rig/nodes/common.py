@@ -13,6 +13,7 @@ import sys
 from typing import Callable
 
 import rclpy
+from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.parameter import Parameter
@@ -22,6 +23,13 @@ NAMESPACE = "/gear_rig"
 BLOCK_DEPTH = 200
 DEPTH = 1000
 IMU_DEPTH = 5000      # accel/<sensor>: ~5 s at 1 kHz, rides out a starved recorder
+NS = 1_000_000_000    # ns per s
+
+
+def stamp(t_s: float) -> Time:
+    """A header stamp for ``t_s`` seconds (rounded to the nanosecond)."""
+    sec, ns = divmod(int(round(t_s * NS)), NS)
+    return Time(sec=int(sec), nanosec=int(ns))
 
 
 def reliable_qos(depth: int = DEPTH) -> QoSProfile:

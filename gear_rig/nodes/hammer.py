@@ -169,8 +169,7 @@ class Hammer(Node):
 
     def _publish(self, imp, j, peak, stamp_s: float) -> None:
         m = WrenchStamped()
-        sec, ns = divmod(int(round(stamp_s * 1e9)), 1_000_000_000)
-        m.header.stamp.sec, m.header.stamp.nanosec = int(sec), int(ns)
+        m.header.stamp = common.stamp(stamp_s)
         m.header.frame_id = imp.point
         f = self.plan.force * (peak / self.plan.peak)
         m.wrench.force.x, m.wrench.force.y, m.wrench.force.z = (float(v) for v in f)

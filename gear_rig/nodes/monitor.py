@@ -26,8 +26,6 @@ from gear_rig.io import blocks as io_blocks
 
 from . import common
 
-_NS = 1_000_000_000
-
 
 class MonitorNode(Node):
     """See the module docstring."""
@@ -101,8 +99,7 @@ class MonitorNode(Node):
                   "alarm_time": "" if self.monitor.alarm_time is None else
                   f"{self.monitor.alarm_time:.6f}", "stream_gaps": str(self.monitor.gaps)}
         arr = DiagnosticArray()
-        sec, ns = divmod(int(round(r.time * _NS)), _NS)
-        arr.header.stamp.sec, arr.header.stamp.nanosec = int(sec), int(ns)
+        arr.header.stamp = common.stamp(r.time)
         arr.status = [DiagnosticStatus(level=bytes([r.level]), name="gear_rig/monitor",
                                        message=r.message, hardware_id="gear_rig",
                                        values=[KeyValue(key=k, value=v)

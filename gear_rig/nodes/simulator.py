@@ -13,7 +13,6 @@ import json
 import sys
 import time
 
-from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
@@ -26,14 +25,6 @@ from gear_rig.core.errors import GearRigError
 from gear_rig.io import blocks as io_blocks
 
 from . import common
-
-_NS = 1_000_000_000
-
-
-def _stamp(t_s: float) -> Time:
-    sec, ns = divmod(int(round(t_s * _NS)), _NS)
-    return Time(sec=int(sec), nanosec=int(ns))
-
 
 class Simulator(Node):
     """See the module docstring; parameters are declared (with ranges) in ``__init__``."""
@@ -192,14 +183,14 @@ class Simulator(Node):
     def _publish_block(self) -> None:
         t = time.perf_counter()
         s = self.rig.step(self.block)
-        b = io_blocks.Block(stamp_ns=round(float(s.time[0]) * _NS), sample_index=s.sample_index,
+        b = io_blocks.Block(stamp_ns=round(float(s.time[0]) * common.NS), sample_index=s.sample_index,
                             time=s.time, channels=s.columns)
         self.pub_blocks.publish(io_blocks.to_msg(b, PointCloud2, PointField))
         for name, (pos, vals) in s.imu.items():
             pub, var = self.pub_imu[name], self.var[name]
             for k, v in zip(pos, vals):
                 m = Imu()
-                m.header.stamp = _stamp(float(s.time[k]))
+                m.header.stamp = common.stamp(float(s.time[k]))
                 m.header.frame_id = name
                 m.orientation_covariance[0] = -1.0
                 m.angular_velocity_covariance[0] = -1.0
@@ -207,7 +198,7 @@ class Simulator(Node):
                     float(v[0]), float(v[1]), float(v[2])
                 m.linear_acceleration_covariance[0::4] = var
                 pub.publish(m)
-        stamp = _stamp(float(s.time[-1]))
+        stamp = common.stamp(float(s.time[-1]))
         js = JointState()
         js.header.stamp = stamp
         js.name = list(s.joints)

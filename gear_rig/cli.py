@@ -9,8 +9,9 @@ import argparse
 import json
 import sys
 
-from .core.errors import GearRigError
+from .core.errors import GearRigError, Rejected
 
+MODELS = ("elastic", "dem", "rgm")    # = gear_rig.core.model.MODELS, not imported: fast start
 MODEL_HELP = ("elastic (default): the shaft-web-ring model; dem: the same with web and rim at "
               "E = 2.1e18 Pa; rgm: the rigid-gear rotor model")
 
@@ -24,7 +25,7 @@ class _Parser(argparse.ArgumentParser):
 def _config_args(p: argparse.ArgumentParser, model: bool = True) -> None:
     p.add_argument("config", help="YAML configuration (presets in config/)")
     if model:
-        p.add_argument("--model", default="elastic", choices=("elastic", "dem", "rgm"),
+        p.add_argument("--model", default="elastic", choices=MODELS,
                        help=MODEL_HELP)
     p.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="KEY.PATH=VALUE",
@@ -152,7 +153,7 @@ def _cmd_sweep(args) -> int:
     from .core import config
     cfg = config.load(args.config, args.overrides)
     kinds = [k.strip() for k in args.model.split(",")]
-    bad = [k for k in kinds if k not in ("elastic", "dem", "rgm")]
+    bad = [k for k in kinds if k not in MODELS]
     if bad:
         from .core.errors import ConfigError
         raise ConfigError(f"--model: {bad[0]!r} is not allowed; allowed: elastic, dem, rgm "
@@ -305,7 +306,7 @@ def _add_waterfall_command(sub) -> None:
     w.add_argument("config", nargs="?", default=None,
                    help="YAML configuration (default: the scenario's preset)")
     w.add_argument("--scenario", default="running", help="rig scenario (default running)")
-    w.add_argument("--model", default="elastic", help=MODEL_HELP)
+    w.add_argument("--model", default="elastic", choices=MODELS, help=MODEL_HELP)
     w.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="KEY.PATH=VALUE", help="override a configuration field; repeatable")
     w.add_argument("--from", dest="v0", type=float, default=100.0, help="start speed (rad/s)")
@@ -375,12 +376,14 @@ def _add_rig_commands(sub) -> None:
     d = sub.add_parser("dataset", help="N recorded runs of a scenario, faster than real time, "
                                        "with a manifest (parameters, seeds, fault truth)")
     d.add_argument("--scenario", default="running", help="rig scenario (default running)")
-    d.add_argument("--runs", type=int, default=1, help="number of runs (bags)")
+    d.add_argument("--runs", type=_positive_int, default=1, help="number of runs (bags)")
     d.add_argument("--out", required=True, metavar="DIR", help="new or empty directory")
     d.add_argument("--duration", type=float, default=10.0, help="seconds per run (default 10)")
     d.add_argument("--seed", type=int, default=0, help="run i has seed SEED + i (default 0)")
-    d.add_argument("--workers", type=int, default=2, help="processes (default 2: both cores)")
-    d.add_argument("--model", default="elastic", help=MODEL_HELP)
+    d.add_argument("--workers", type=_positive_int, default=2,
+                   help="processes (default 2: both cores)")
+    d.add_argument("--model", default="elastic", choices=MODELS,
+                   help=MODEL_HELP)
     d.add_argument("--cutoff-hz", type=float, default=None,
                    help="modal cut-off of the reduced model (default 25 kHz)")
     d.add_argument("--fault", action="append", default=[], metavar="JSON",
@@ -407,8 +410,6 @@ def _cmd_dataset(args) -> int:
     prof = Profile.load(args.profile).to_dict() if args.profile else None
     runs = dataset.plan(args.scenario, args.runs, args.duration, args.seed, args.model,
                         dataset.parse_set(args.sets), faults, prof, args.cutoff_hz)
-    if args.workers < 1:
-        raise ConfigError(f"--workers: {args.workers!r} is not allowed; allowed: >= 1")
 
     def show(e):
         print(f"{e['bag']}: {e['sim_s']:.1f} s in {e['wall_s']:.1f} s "
@@ -435,7 +436,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         return args.func(args)
-    except GearRigError as exc:
+    except (GearRigError, Rejected) as exc:      # a user's mistake: one line, status 2
         sys.stderr.write(f"gear-rig: error: {exc}\n")
         return 2
     except KeyboardInterrupt:

@@ -102,7 +102,6 @@ def plan(scenario: str, runs: int, duration: float, seed: int = 0, model: str = 
         raise ConfigError(f"--runs: {runs!r} is not allowed; allowed: an integer >= 1")
     if not (math.isfinite(duration) and duration > 0):
         raise ConfigError(f"--duration: {duration!r} is not allowed; allowed: > 0 s")
-    faults = [dict(f) for f in faults]
     for i, f in enumerate(faults):
         if not isinstance(f, dict) or "type" not in f:
             raise ConfigError(f"--fault {i}: {f!r} is not allowed; allowed: a JSON object with "

@@ -63,6 +63,11 @@ def test_table_output(capsys):
     (["modes", PRESET, "--model", "rgm", "--fmax", "x"], ["--fmax", "x"]),
     (["waterfall", "--from", "300", "--to", "100"], ["--from/--to", "run-up"]),
     (["waterfall", "--orders", "mesh"], ["--orders", "mesh"]),
+    (["waterfall", "--model", "rigid"], ["--model", "rigid"]),
+    (["dataset", "--out", "unused_ds", "--set", "speed=-3"], ["--set speed", "-3"]),
+    (["dataset", "--out", "unused_ds", "--fault", "[1, 2]"], ["--fault 0", "JSON object"]),
+    (["dataset", "--out", "unused_ds", "--workers", "0"], ["--workers", "0"]),
+    (["dataset", "--out", "unused_ds", "--model", "rigid"], ["--model", "rigid"]),
 ])
 def test_user_mistakes_exit_2_with_one_line(args, words):
     out = run(*args)
@@ -71,6 +76,11 @@ def test_user_mistakes_exit_2_with_one_line(args, words):
     assert len(lines) == 1 and "Traceback" not in out.stderr
     for w in words:
         assert w in lines[0]
+
+
+def test_model_choices_are_the_core_models():
+    from gear_rig.core import model
+    assert cli.MODELS == model.MODELS
 
 
 def test_not_yaml_file(tmp_path):

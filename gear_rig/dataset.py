@@ -106,6 +106,8 @@ def plan(scenario: str, runs: int, duration: float, seed: int = 0, model: str = 
         if not isinstance(f, dict) or "type" not in f:
             raise ConfigError(f"--fault {i}: {f!r} is not allowed; allowed: a JSON object with "
                               f"'type' and its fields")
+    if profile is not None:
+        Profile.from_dict(profile)                 # the same for every run: checked once
     sets = sets or {}
     for key in ("speed", "torque"):
         if key in sets and profile is not None and (profile.get(key) or ()):
@@ -144,8 +146,6 @@ def _validate(rs: RunSpec) -> None:
         faults_mod.FaultSet.from_specs(rs.faults)
     except ConfigError as exc:
         raise ConfigError(f"run {rs.index}: {exc}") from None
-    if rs.profile is not None:
-        Profile.from_dict(rs.profile)
 
 
 # --------------------------------------------------------------------------------------------
@@ -154,17 +154,24 @@ def _validate(rs: RunSpec) -> None:
 _CACHE: dict = {}
 
 
+def _bearing_faults(rs: RunSpec) -> list:
+    """The faults that change the model (a bearing loss rebuilds it)."""
+    return [f for f in rs.faults if f.get("type") == "bearing_loss"]
+
+
+def _model_key(rs: RunSpec) -> tuple:
+    """Runs of one key share a model and reduced stepper."""
+    return (rs.scenario, rs.model, rs.overrides, rs.cutoff_hz,
+            tuple(json.dumps(f, sort_keys=True) for f in _bearing_faults(rs)))
+
+
 def _rig(rs: RunSpec):
     """A Rig for ``rs``, re-using this process's model and stepper of the same key."""
-    bearing = tuple(json.dumps(f, sort_keys=True) for f in rs.faults
-                    if f.get("type") == "bearing_loss")
-    key = (rs.scenario, rs.model, rs.overrides, bearing, rs.cutoff_hz)
+    key = _model_key(rs)
     kw = dict(overrides=rs.overrides, cutoff_hz=rs.cutoff_hz)
     base = _CACHE.get(key)
     if base is None:
-        base = rig_mod.Rig(rs.scenario, rs.model, faults=[f for f in rs.faults
-                                                           if f.get("type") == "bearing_loss"],
-                           **kw)
+        base = rig_mod.Rig(rs.scenario, rs.model, faults=_bearing_faults(rs), **kw)
         _CACHE.clear()                      # one model per worker at a time (memory)
         _CACHE[key] = base
     return rig_mod.Rig(rs.scenario, rs.model, speed=rs.speed, torque=rs.torque,
@@ -357,8 +364,7 @@ def generate(runs: list[RunSpec], out: str | Path, workers: int = 2, progress=No
 
 def _by_model(runs):
     """Runs grouped by model key (each worker re-uses its model for consecutive runs)."""
-    return sorted(runs, key=lambda r: (r.overrides, json.dumps(
-        [f for f in r.faults if f.get("type") == "bearing_loss"], sort_keys=True), r.index))
+    return sorted(runs, key=lambda r: (_model_key(r), r.index))
 
 
 def _json(o):

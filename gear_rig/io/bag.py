@@ -249,7 +249,7 @@ class BagWriter:
             sec, nanosec = divmod(block.stamp_ns, 1_000_000_000)
             struct.pack_into("<iI", buf, 4, sec, nanosec)
             buf[off:off + n_data] = np.ascontiguousarray(block.table(), dtype="<f8").tobytes()
-            data = bytes(buf)
+            data = buf                         # written (copied) into the chunk at once
         self.write_raw(topic, block.stamp_ns if t_ns is None else t_ns, data)
 
     def _maybe_close_chunk(self) -> None:

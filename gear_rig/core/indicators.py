@@ -189,16 +189,15 @@ def _line_energy(P, df, freqs, half_hz):
     return float(P[np.unique(idx)].sum())
 
 
-def sideband_energy(signal, fs, mesh_hz, shaft_hz, harmonics=(1, 2), orders=3,
-                    spectrum=None) -> Sidebands:
+def sideband_energy(signal, fs, mesh_hz, shaft_hz, harmonics=(1, 2), orders=3) -> Sidebands:
     """Energy at the sidebands ``h f_mesh +- k f_shaft`` (``h`` in ``harmonics``,
     ``k = 1 .. orders``) of a Hann-windowed spectrum (:func:`power_spectrum`), each line summed
     over its main lobe (+- 2 bins, or +- f_shaft / 2 when that is narrower), and the ratio to
     the energy at the mesh harmonics ``h f_mesh`` themselves (Lebold et al. 2000, "sideband
     level factor / ratio").  A local tooth fault modulates the mesh once per revolution: the
     sidebands grow.  Needs a window of several shaft periods (resolution ``fs / n`` well below
-    ``f_shaft``).  ``spectrum``: a precomputed ``(f, P)`` of the same signal."""
-    f, P = spectrum if spectrum is not None else power_spectrum(signal, fs)
+    ``f_shaft``)."""
+    f, P = power_spectrum(signal, fs)
     df = f[1] - f[0]
     half = min(2.0 * df, 0.5 * shaft_hz)
     h = np.asarray(harmonics, dtype=float)

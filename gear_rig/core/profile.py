@@ -109,13 +109,14 @@ class Profile:
 
     @classmethod
     def ramp(cls, v0: float, v1: float, duration: float, start: float = 0.0,
-             torque: float | None = None) -> "Profile":
+             torque: float | None = None, **kw) -> "Profile":
         """Run-up (``v1 > v0``) or coast-down from ``v0`` to ``v1`` rad/s over ``duration`` s
-        from ``start`` s, at a constant ``torque`` N m (None: left to the rig)."""
+        from ``start`` s, at a constant ``torque`` N m (None: left to the rig); ``kw``:
+        ``rebuild_rad_s``, ``loads_rad_s``."""
         if not (math.isfinite(duration) and duration > 0):
             raise ConfigError(f"profile.duration: {duration!r} is not allowed; allowed: > 0 s")
         return cls(speed=((start, v0), (start + duration, v1)),
-                   torque=() if torque is None else ((0.0, torque),))
+                   torque=() if torque is None else ((0.0, torque),), **kw)
 
     @property
     def duration(self) -> float:

@@ -227,7 +227,6 @@ def run_up(config=None, v0: float = 100.0, v1: float = 800.0, duration: float = 
     RunUp of the same scenario, preset, overrides, model and cut-off whose model and reduced
     bases are re-used (saves the ~8 s modal reduction)."""
     from . import config as config_mod
-    from . import model as model_mod
     from .dynamics import damping_of
     from .profile import Profile
     from .rig import Rig, preset_path, scenario as get_scenario
@@ -241,12 +240,12 @@ def run_up(config=None, v0: float = 100.0, v1: float = 800.0, duration: float = 
         torque = op.power / op.speed if op.power and op.speed > 0 else \
             (scn.power / scn.speed if scn.power and scn.speed else 0.0)
     prof = Profile.ramp(float(v0), float(v1), float(duration), start=float(hold_s),
-                        torque=float(torque))
-    prof = Profile(prof.speed, prof.torque, rebuild_rad_s=float(rebuild_rad_s))
+                        torque=float(torque), rebuild_rad_s=float(rebuild_rad_s))
     old = reuse.rig if reuse is not None else None
-    mdl = old.model if old is not None else model_mod.build(cfg, model)
     rig = Rig(scn, model, preset=str(path), overrides=overrides, profile=prof, seed=seed,
-              cutoff_hz=cutoff_hz, model=mdl, stepper=None if old is None else old.stepper)
+              cutoff_hz=cutoff_hz, model=None if old is None else old.model,
+              stepper=None if old is None else old.stepper)
+    mdl = rig.model
     w1 = _time.perf_counter()
     fs = rig.fs
     bs = int(block or scn.block_size)
@@ -406,14 +405,14 @@ def _roots(speeds, freqs, order):
     return out
 
 
-def crossings(tracks, order: float, rotating: bool = False) -> list:
+def crossings(tracks, order: float) -> list:
     """Crossings of ``order`` (x speed / 2 pi) with each mode of ``tracks`` (a
-    :class:`ModeTracks`, or ``(speeds (k,), freqs (k, m))``), sorted by speed: dicts with
-    ``track``, ``speed_rad_s``, ``frequency_hz`` (there), ``slope_hz_per_rad_s`` and, for a
-    ModeTracks, the mode's labels and its crossing from the other frame
-    (``speed_rotating_rad_s`` / ``speed_stationary_rad_s``)."""
+    :class:`ModeTracks`: its stationary-frame frequencies, or ``(speeds (k,), freqs (k,
+    m))``), sorted by speed: dicts with ``track``, ``speed_rad_s``, ``frequency_hz`` (there),
+    ``slope_hz_per_rad_s`` and, for a ModeTracks, the mode's labels and its body-frame
+    frequency's crossing ``speed_rotating_rad_s``."""
     if isinstance(tracks, ModeTracks):
-        speeds, F = tracks.speeds, (tracks.freq_rot if rotating else tracks.freq)
+        speeds, F = tracks.speeds, tracks.freq
     else:
         speeds, F = np.asarray(tracks[0], float), np.asarray(tracks[1], float)
         if F.ndim == 1:
@@ -426,10 +425,9 @@ def crossings(tracks, order: float, rotating: bool = False) -> list:
             if isinstance(tracks, ModeTracks):
                 row.update(family=tracks.family[j], whirl=tracks.whirl[j],
                            nodal_diameters=tracks.nodal_diameters[j])
-                other = _roots(speeds, (tracks.freq if rotating else tracks.freq_rot)[:, j],
-                               order)
-                key = "speed_stationary_rad_s" if rotating else "speed_rotating_rad_s"
-                row[key] = min((o[0] for o in other), key=lambda v: abs(v - ws), default=None)
+                other = _roots(speeds, tracks.freq_rot[:, j], order)
+                row["speed_rotating_rad_s"] = min((o[0] for o in other),
+                                                  key=lambda v: abs(v - ws), default=None)
             out.append(row)
     return sorted(out, key=lambda r: r["speed_rad_s"])
 
@@ -496,7 +494,7 @@ def order_peak(wf: Waterfall, order: float, lo: float, hi: float, track=None):
 def resonance_check(wf: Waterfall, tracks, orders=(70,), *, damping=None,
                     rebuild_rad_s: float | None = None, background: float = 0.1,
                     min_ratio: float = MIN_RATIO, search: float = 2.0) -> list:
-    """For each crossing of ``orders`` with ``tracks`` (:class:`ModeTracks`, or a model:
+    """For each crossing of ``orders`` with ``tracks`` (:class:`ModeTracks`, e.g.
     :func:`mode_tracks` at speeds over the run-up) inside the run-up's speed range (at least
     one tolerance from its ends): the highest local maximum of the order track within
     ``search`` tolerances of either prediction (stationary and body-frame frequency).
@@ -511,10 +509,6 @@ def resonance_check(wf: Waterfall, tracks, orders=(70,), *, damping=None,
     ``excited`` (ratio >= ``min_ratio``).  ``damping``: Rayleigh (alpha, beta) of the
     simulation (default: the waterfall's meta, else none); ``rebuild_rad_s``: default the
     waterfall's meta, else 20."""
-    if not isinstance(tracks, ModeTracks):
-        lo, hi = float(np.min(wf.speeds)), float(np.max(wf.speeds))
-        tracks = mode_tracks(tracks, np.linspace(lo, hi, max(3, int((hi - lo) // 50) + 2)),
-                             fmax=max(orders) * hi / TWO_PI * 1.05)
     damping = tuple(damping if damping is not None else wf.meta.get("damping", (0.0, 0.0)))
     rb = float(rebuild_rad_s if rebuild_rad_s is not None else
                wf.meta.get("rebuild_rad_s", REBUILD_RAD_S))

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 from gear_rig import dataset
+from gear_rig.core.stepper import DEFAULT_CUTOFF_HZ
 
 
 def main() -> None:
@@ -42,7 +43,7 @@ def main() -> None:
              "build_s": e["build_s"], "peak_rss_mib": e["peak_rss_mib"],
              "bag_mib": sizes[e["bag"]] / 2**20} for e in man["runs"]]
     summary = {"runs": a.runs, "duration_s": a.duration, "workers": a.workers,
-               "cutoff_hz": a.cutoff_hz or 25000.0, "model": a.model,
+               "cutoff_hz": a.cutoff_hz or DEFAULT_CUTOFF_HZ, "model": a.model,
                "per_run_rtf_min": min(r["rtf"] for r in rows),
                "per_run_rtf_mean": sum(r["rtf"] for r in rows) / len(rows),
                "peak_rss_mib_max": max(r["peak_rss_mib"] for r in rows),

@@ -30,8 +30,8 @@ import numpy as np
 from .core import rig as rig_mod
 from .core.errors import ConfigError
 from .core.profile import Profile
+from .io.check import NAMESPACE as NS        # the namespace bag check reads
 
-NS = "/gear_rig"
 STEP_BLOCKS = 2               # rig blocks simulated per Rig.step call (measured best of 1, 2, 4, 10)
 _NS = 1_000_000_000
 

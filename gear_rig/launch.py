@@ -101,17 +101,8 @@ def _config_dir() -> Path:
     return here if here.is_dir() else Path(sys.prefix) / "share" / "gear_rig" / "config"
 
 
-def _Child(name: str, args: list, env: dict, log: Path) -> procs.Child:
-    return procs.Child(name, procs.node_command(name, args), env, log)
-
-
 def _params(cfg: Path, *files: str, **p) -> list:
-    out = []
-    for f in files:
-        out += ["--params-file", str(cfg / f)]
-    for k, v in p.items():
-        out += ["-p", f"{k}:={v}"]
-    return out
+    return procs.ros_params(*(cfg / f for f in files), **p)
 
 
 class _Progress:
@@ -178,18 +169,19 @@ def run(args) -> int:
     lis = None
     try:
         rfile = "rig_modal_test.yaml" if scenario == "modal-test" else "rig_running.yaml"
-        children["recorder"] = _Child("recorder", _params(cfg, rfile, bag=bag), env,
-                                      logs / "recorder.log")
+        children["recorder"] = procs.node("recorder", _params(cfg, rfile, bag=bag), env,
+                                          logs / "recorder.log")
         if scenario == "modal-test":
-            children["frf"] = _Child("frf", _params(cfg, "frf.yaml", rfile,
-                                                    output_dir=out_dir), env, logs / "frf.log")
+            children["frf"] = procs.node("frf", _params(cfg, "frf.yaml", rfile,
+                                                        output_dir=out_dir), env,
+                                         logs / "frf.log")
         try:
             from .nodes.listener import Listener       # rclpy: only here, lazily
         except ImportError as exc:
             raise ConfigError(f"gear-rig rig: {exc}; allowed: an environment with rclpy "
                               f"(ROS 2 Jazzy)") from None
         lis = Listener(state)
-        children["simulator"] = _Child("simulator", _params(
+        children["simulator"] = procs.node("simulator", _params(
             cfg, rfile, model=args.model, real_time_factor=float(rtf)), env,
             logs / "simulator.log")
         while True:
@@ -214,8 +206,9 @@ def run(args) -> int:
                 # simulator's publishers appeared): the experiment starts now
                 state["t_rec"] = state["clock"]
                 if scenario == "modal-test":
-                    children["hammer"] = _Child("hammer", _params(cfg, "hammer.yaml", rfile),
-                                                env, logs / "hammer.log")
+                    children["hammer"] = procs.node("hammer",
+                                                    _params(cfg, "hammer.yaml", rfile), env,
+                                                    logs / "hammer.log")
             prog.show(_progress_text(scenario, state, duration, elapsed))
             if scenario == "running" and state["t_rec"] is not None and \
                     state["clock"] >= state["t_rec"] + duration:

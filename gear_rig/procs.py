@@ -27,14 +27,39 @@ def node_command(node: str, args=()) -> list:
     return [sys.executable, "-m", f"gear_rig.nodes.{node}", "--ros-args", *args]
 
 
+def param_value(v) -> str:
+    """A ``-p name:=value`` value (YAML): JSON text (``faults``) single-quoted as a string."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    s = str(v)
+    if s[:1] in "[{":
+        return "'" + s.replace("'", "''") + "'"
+    return s
+
+
+def ros_params(*files, **p) -> list:
+    """``--params-file F`` for each file, then ``-p name:=value`` for each parameter."""
+    out = []
+    for f in files:
+        out += ["--params-file", str(f)]
+    for k, v in p.items():
+        out += ["-p", f"{k}:={param_value(v)}"]
+    return out
+
+
+def node(name: str, args: list, env: dict, log) -> "Child":
+    """The gear_rig node ``name`` (:func:`node_command`) as a :class:`Child`."""
+    return Child(name, node_command(name, args), env, log)
+
+
 class Child:
     """A process with its output in ``log``; :meth:`stop` = SIGINT, then SIGTERM, SIGKILL."""
 
-    def __init__(self, name: str, cmd: list, env: dict, log: Path, cwd=None):
+    def __init__(self, name: str, cmd: list, env: dict, log: Path):
         self.name, self.log, self.cmd = name, Path(log), list(cmd)
         self.f = open(log, "w")
         self.p = subprocess.Popen(self.cmd, stdout=self.f, stderr=subprocess.STDOUT, env=env,
-                                  stdin=subprocess.DEVNULL, start_new_session=True, cwd=cwd)
+                                  stdin=subprocess.DEVNULL, start_new_session=True)
 
     def alive(self) -> bool:
         return self.p.poll() is None

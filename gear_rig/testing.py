@@ -72,15 +72,11 @@ class RigHarness:
         if faults:
             p["faults"] = json.dumps(list(faults))
         p.update(params or {})
-        args = []
-        for k, v in p.items():
-            args += ["-p", f"{k}:={_param(v)}"]
         if record:
-            self.nodes["recorder"] = procs.Child(
-                "recorder", procs.node_command("recorder", ["-p", f"bag:={self.bag}"]),
-                self.env, self.workdir / "recorder.log")
-        self.nodes["simulator"] = procs.Child("simulator", procs.node_command("simulator", args),
-                                              self.env, self.workdir / "simulator.log")
+            self.nodes["recorder"] = procs.node("recorder", procs.ros_params(bag=self.bag),
+                                                self.env, self.workdir / "recorder.log")
+        self.nodes["simulator"] = procs.node("simulator", procs.ros_params(**p), self.env,
+                                             self.workdir / "simulator.log")
         self._thread = self.ctx = None
         try:
             self._start(watch, nodes, start_timeout)
@@ -295,16 +291,6 @@ class RigHarness:
                 self.node.destroy_node()
             rclpy.try_shutdown(context=self.ctx)
         return codes
-
-
-def _param(v) -> str:
-    """A ``-p name:=value`` value (YAML): JSON text (``faults``) single-quoted as a string."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    s = str(v)
-    if s[:1] in "[{":
-        return "'" + s.replace("'", "''") + "'"
-    return s
 
 
 def _short(m) -> str:

@@ -1,14 +1,15 @@
 """What every node shares: the main-loop pattern, parameters with descriptors, QoS, rejections.
 
 Main loop (ros-notes): ``rclpy.init(args)``, spin, catch KeyboardInterrupt and
-ExternalShutdownException, destroy the node, ``try_shutdown``.  SIGTERM is turned into the same
-clean path (so a recorder closes its bag).
+ExternalShutdownException, destroy the node, ``try_shutdown``.  SIGTERM takes the same clean
+path through rclpy's own signal handler, which shuts the context down and so wakes even an idle
+executor (a Python handler raising KeyboardInterrupt did not: a node waiting for its first
+message ignored SIGTERM).
 """
 from __future__ import annotations
 
 import json
 import math
-import signal
 import sys
 from typing import Callable
 
@@ -73,7 +74,7 @@ def finite(value) -> bool:
         return False
 
 
-def json_list(node, name: str, text: str) -> list:
+def json_list(name: str, text: str) -> list:
     """A JSON list parameter (e.g. ``faults``); :class:`ConfigError` naming it otherwise."""
     from gear_rig.core.errors import ConfigError
     try:
@@ -92,20 +93,18 @@ def reject(node, field: str, value, allowed: str) -> None:
     node.get_logger().warning(f"rejected {field}={value!r}: allowed {allowed}")
 
 
-def _sigterm(*_):
-    raise KeyboardInterrupt
-
-
-def run(make_node: Callable, args=None, executor=None) -> int:
+def run(make_node: Callable, args=None, executor=None, name: str | None = None,
+        user_errors: tuple = ()) -> int:
     """Create the node, spin until Ctrl-C / SIGTERM / shutdown, clean up; 0 on a clean exit.
-    ``make_node()`` runs after ``rclpy.init``; ``node.close()`` is called if it has one."""
+    ``make_node()`` runs after ``rclpy.init``; ``node.close()`` is called if it has one.  An
+    rcl argument error, or one of ``user_errors`` (a bad parameter or configuration), is one
+    line ``<name>: <error>`` on stderr and exit status 2."""
+    name = name or getattr(make_node, "__name__", "node").lower()
     try:
         rclpy.init(args=sys.argv if args is None else args)
     except RuntimeError as exc:         # rcl's RCLError: e.g. a -p value that is not YAML
-        name = getattr(make_node, "__name__", "node").lower()
         print(f"{name}: {str(exc).splitlines()[0]}", file=sys.stderr)
         return 2
-    signal.signal(signal.SIGTERM, _sigterm)
     node = None
     try:
         node = make_node()
@@ -116,6 +115,9 @@ def run(make_node: Callable, args=None, executor=None) -> int:
             executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except user_errors as exc:
+        print(f"{name}: {exc}", file=sys.stderr)
+        return 2
     finally:
         if node is not None:
             close = getattr(node, "close", None)

@@ -110,14 +110,10 @@ class MonitorNode(Node):
 
 
 def main(args=None) -> int:
-    import sys
-
+    """Run the node; a bad parameter or configuration: one line on stderr, exit status 2."""
     from rclpy.exceptions import ParameterException
-    try:
-        return common.run(MonitorNode, args)
-    except (ParameterException, GearRigError, ValueError) as exc:
-        print(f"monitor: {exc}", file=sys.stderr)
-        return 2
+    return common.run(MonitorNode, args, name="monitor",
+                      user_errors=(ParameterException, GearRigError, ValueError))
 
 
 if __name__ == "__main__":

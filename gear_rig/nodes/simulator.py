@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import gc
 import json
-import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -103,7 +102,7 @@ class Simulator(Node):
         if alpha >= 0 or beta >= 0:
             from dataclasses import replace
             scn = replace(scn, damping=(max(alpha, 0.0), max(beta, 0.0)))
-        fault_specs = common.json_list(self, "faults", d(
+        fault_specs = common.json_list("faults", d(
             "faults", "[]", "faults at start: JSON list of gear_rig.core.faults specs, e.g. "
             '[{"type": "tooth_crack", "tooth": 3, "depth": 0.2, "onset_s": 10, '
             '"growth_per_s": 0.01}]', read_only=True))
@@ -334,11 +333,8 @@ class Simulator(Node):
 def main(args=None) -> int:
     """Run the node; a bad parameter or configuration: one line on stderr, exit status 2."""
     from rclpy.exceptions import ParameterException
-    try:
-        return common.run(Simulator, args)
-    except (ParameterException, GearRigError, ValueError, OSError) as exc:
-        print(f"simulator: {exc}", file=sys.stderr)
-        return 2
+    return common.run(Simulator, args, name="simulator",
+                      user_errors=(ParameterException, GearRigError, ValueError, OSError))
 
 
 if __name__ == "__main__":

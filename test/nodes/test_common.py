@@ -1,0 +1,31 @@
+"""The shared main loop of the nodes (gear_rig.nodes.common.run) as subprocesses."""
+import signal
+import time
+
+import pytest
+
+from rig_helpers import start, stop
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["sigint", "sigterm"])
+def test_an_idle_node_stops_cleanly_on_a_signal(tmp_path, sig):
+    """The monitor waiting for a rig that never comes (no timer, no message): SIGINT and
+    SIGTERM both end it with status 0 at once (SIGTERM used to be ignored until a callback
+    ran)."""
+    log = tmp_path / "monitor.log"
+    p = start("monitor", log=log)
+    time.sleep(3.0)
+    assert p.poll() is None, log.read_text()
+    t0 = time.monotonic()
+    assert stop(p, sig, timeout=10.0) == 0, log.read_text()
+    assert time.monotonic() - t0 < 5.0
+
+
+def test_a_bad_parameter_is_one_line_and_status_2(tmp_path):
+    log = tmp_path / "monitor.log"
+    p = start("monitor", "window_s:=-5.0", log=log)
+    assert p.wait(30) == 2
+    lines = [ln for ln in log.read_text().splitlines() if "[WARN]" not in ln and ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("monitor: ") and "window_s" in lines[0]

@@ -86,12 +86,13 @@ def mode_shapes(model, result, outdir: str | Path) -> list[Path]:
     return files
 
 
-def _finish(plt, fig, ax, xlabel, ylabel, path) -> Path:
-    """Label, legend and grid a one-axes figure, save it as PNG and close it."""
+def _finish(plt, fig, ax, xlabel, ylabel, path, grid: bool = True, loc: str = "best") -> Path:
+    """Label, legend (and grid) a one-axes figure, save it as PNG and close it."""
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc=loc)
+    if grid:
+        ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -169,9 +170,9 @@ def waterfall_plot(wf, path, orders=(70, 140), modes=None, rpm: bool = False,
                          cmap="viridis", vmin=top - dynamic_db, vmax=top, rasterized=True)
     fig.colorbar(mesh, ax=ax, label=f"{wf.channel} (dB re 1 {wf.unit or 'unit'} RMS)")
     fmax = float(wf.freqs[-1])
+    from .core.waterfall import order_lines
     ws = np.linspace(w.min(), w.max(), 50)
-    for k, o in enumerate(orders):
-        f = o * ws / (2 * np.pi)
+    for k, (o, f) in enumerate(zip(orders, order_lines(ws, orders).T)):
         ok = f <= fmax
         ax.plot(ws[ok] * scale, f[ok], color="w", lw=0.9, ls="-" if k == 0 else "-.",
                 label=f"order {o:g}")
@@ -199,10 +200,5 @@ def waterfall_plot(wf, path, orders=(70, 140), modes=None, rpm: bool = False,
                           f"{meta.get('v1_rad_s', w.max()):g} rad/s in "
                           f"{meta.get('duration_s', 0):g} s; nfft {wf.nfft}, "
                           f"{wf.df:.1f} Hz bins", fontsize=9)
-    ax.set_xlabel("pinion speed (rpm)" if rpm else "pinion speed (rad/s)")
-    ax.set_ylabel("frequency (Hz)")
-    ax.legend(fontsize=8, loc="upper left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return Path(path)
+    return _finish(plt, fig, ax, "pinion speed (rpm)" if rpm else "pinion speed (rad/s)",
+                   "frequency (Hz)", path, grid=False, loc="upper left")

@@ -22,6 +22,7 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=10.0)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--cutoff-hz", type=float, default=None)
+    ap.add_argument("--threads", type=int, default=2, choices=(1, 2))
     ap.add_argument("--model", default="elastic")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
@@ -33,7 +34,7 @@ def main() -> None:
     out = Path(tempfile.mkdtemp(prefix="gear_rig_dataset_bench_"))
     t0 = time.perf_counter()
     try:
-        man = dataset.generate(runs, out / "ds", workers=a.workers)
+        man = dataset.generate(runs, out / "ds", workers=a.workers, threads=a.threads)
         sizes = {e["bag"]: sum(f.stat().st_size for f in (out / "ds" / e["bag"]).iterdir())
                  for e in man["runs"]}
     finally:
@@ -42,7 +43,7 @@ def main() -> None:
     rows = [{"bag": e["bag"], "rtf": e["real_time_factor"], "wall_s": e["wall_s"],
              "build_s": e["build_s"], "peak_rss_mib": e["peak_rss_mib"],
              "bag_mib": sizes[e["bag"]] / 2**20} for e in man["runs"]]
-    summary = {"runs": a.runs, "duration_s": a.duration, "workers": a.workers,
+    summary = {"runs": a.runs, "duration_s": a.duration, "workers": a.workers, "threads": a.threads,
                "cutoff_hz": a.cutoff_hz or DEFAULT_CUTOFF_HZ, "model": a.model,
                "per_run_rtf_min": min(r["rtf"] for r in rows),
                "per_run_rtf_mean": sum(r["rtf"] for r in rows) / len(rows),

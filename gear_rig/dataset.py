@@ -18,8 +18,10 @@ import hashlib
 import json
 import math
 import os
+import queue
 import resource
 import struct
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -32,7 +34,8 @@ from .core.errors import ConfigError
 from .core.profile import Profile
 from .io.check import NAMESPACE as NS        # the namespace bag check reads
 
-STEP_BLOCKS = 2               # rig blocks simulated per Rig.step call (measured best of 1, 2, 4, 10)
+STEP_BLOCKS = 8               # rig blocks simulated per Rig.step call (measured best of 1, 2, 4, 10)
+PIPELINE_DEPTH = 2            # steps the physics thread may run ahead of the writer
 _NS = 1_000_000_000
 
 
@@ -179,12 +182,47 @@ def _rig(rs: RunSpec):
                        model=base.model, stepper=base.stepper, **kw)
 
 
-def run_one(rs: RunSpec, out_dir: str) -> dict:
-    """Simulate ``rs`` and write its bag under ``out_dir``; returns its manifest entry."""
+def _pipelined(r, sizes, depth: int = PIPELINE_DEPTH):
+    """``r.step(n)`` for each ``n`` of ``sizes``, the physics half (:meth:`Rig.begin`) in a
+    second thread up to ``depth`` steps ahead of the caller's :meth:`Rig.finish` (the same
+    arithmetic in the same order: the same bag); its errors are raised here."""
+    q: queue.Queue = queue.Queue(depth)
+    stop = threading.Event()
+
+    def physics():
+        try:
+            for n in sizes:
+                if stop.is_set():
+                    return
+                q.put((True, r.begin(n)))
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller
+            q.put((False, exc))
+
+    th = threading.Thread(target=physics, name="gear_rig.dataset.physics", daemon=True)
+    th.start()
+    try:
+        for _ in sizes:
+            ok, v = q.get()
+            if not ok:
+                raise v
+            yield r.finish(v)
+    finally:
+        stop.set()
+        while th.is_alive():                  # unblock a put on a full queue
+            try:
+                q.get(timeout=0.01)
+            except queue.Empty:
+                pass
+        th.join()
+
+
+def run_one(rs: RunSpec, out_dir: str, threads: int = 2) -> dict:
+    """Simulate ``rs`` and write its bag under ``out_dir``; returns its manifest entry.
+    ``threads`` 2: the physics steps ahead in a second thread while this one writes
+    (:func:`_pipelined`); 1: one after the other.  The bag is the same."""
     from threadpoolctl import threadpool_limits
 
     from .io.bag import BagWriter, jazzy_typestore
-    from .io.blocks import Block
 
     t_build = time.perf_counter()
     with threadpool_limits(1):
@@ -213,32 +251,34 @@ def run_one(rs: RunSpec, out_dir: str) -> dict:
             next_truth = 1.0
             var = {n: [a.std ** 2 if ax in a.spec.axes else -1.0 for ax in "xyz"]
                    for n, a in r.acc.items()}
-            done = 0
-            while done < n_blocks:
-                k_blk = min(STEP_BLOCKS, n_blocks - done)      # physics in long steps,
-                s = r.step(k_blk * rs.block)                   # the bag in rig blocks
-                for j in range(k_blk):
+            sizes = [min(STEP_BLOCKS, n_blocks - k) * rs.block
+                     for k in range(0, n_blocks, STEP_BLOCKS)]     # physics in long steps,
+            names = None
+            for s in (_pipelined(r, sizes) if threads == 2 else map(r.step, sizes)):
+                names = names or ["sample_index", "time", *s.columns]
+                table = np.empty((len(s.time), len(names)))       # Block.table() of the step
+                table[:, 0], table[:, 1] = s.sample_index, s.time
+                for i, v in enumerate(s.columns.values()):
+                    table[:, 2 + i] = v
+                for j in range(len(s.time) // rs.block):            # the bag in rig blocks
                     sl = slice(j * rs.block, (j + 1) * rs.block)
                     tb = s.time[sl]
-                    b = Block(stamp_ns=round(float(tb[0]) * _NS),
-                              sample_index=s.sample_index[sl], time=tb,
-                              channels={c: v[sl] for c, v in s.columns.items()})
-                    w.write_block(f"{NS}/daq/blocks", b)
+                    w.write_table(f"{NS}/daq/blocks", round(float(tb[0]) * _NS), names,
+                                  table[sl])
                     t_ns = round(float(tb[-1]) * _NS)
                     w.write(f"{NS}/joint_states", t_ns, M.joints(float(tb[-1]), s.joints))
                     w.write("/clock", t_ns, M.clock(float(tb[-1])))
                 for name, (pos, vals) in s.imu.items():
                     times = s.time[pos]
-                    for t_k, data in zip(times, M.imu_cdr(times, name, vals, var[name])):
-                        w.write_raw(f"{NS}/accel/{name}", round(float(t_k) * _NS), data)
-                done += k_blk
+                    w.write_raw_many(f"{NS}/accel/{name}", np.round(times * _NS).astype(np.int64),
+                                     M.imu_cdr(times, name, vals, var[name]))
                 t_end = float(s.time[-1])
                 if t_end >= next_truth:
-                    st = r.fault_state()
+                    st = r.fault_state(t_end)
                     truth.append(st)
                     t_ns = round(t_end * _NS)
                     w.write(f"{NS}/fault/state", t_ns, M.string(json.dumps(st)))
-                    w.write(f"{NS}/diagnostics", t_ns, M.diag(t_end, r))
+                    w.write(f"{NS}/diagnostics", t_ns, M.diag(t_end, r, s))
                     next_truth = math.floor(t_end) + 1.0
         wall = time.perf_counter() - t0
     sim = n_blocks * rs.block / r.fs
@@ -313,9 +353,10 @@ class _Messages:
                        velocity=np.array([v[1] for v in vals]),
                        effort=np.array([v[2] for v in vals]))
 
-    def diag(self, t: float, r):
-        vals = {"sim_time_s": t, "speed_rad_s": r.stepper.speed,
-                "torque_n_m": r.stepper.torque, "sample_index": r.sample_index,
+    def diag(self, t: float, r, s):
+        _, speed, torque = s.joints["pinion"]
+        vals = {"sim_time_s": t, "speed_rad_s": speed, "torque_n_m": torque,
+                "sample_index": int(s.sample_index[-1]),
                 **{f"clipped:{n}": a.clipped for n, a in r.acc.items()}}
         st = self.DS(level=0, name="gear_rig/simulator", message="dataset run",
                      hardware_id="gear_rig",
@@ -327,7 +368,8 @@ class _Messages:
 # --------------------------------------------------------------------------------------------
 # the whole dataset
 # --------------------------------------------------------------------------------------------
-def generate(runs: list[RunSpec], out: str | Path, workers: int = 2, progress=None) -> dict:
+def generate(runs: list[RunSpec], out: str | Path, workers: int = 2, progress=None,
+             threads: int = 2) -> dict:
     """Run ``runs`` on ``workers`` processes into ``out`` (a new or empty directory); writes
     ``manifest.json`` (and ``manifest.csv``) and returns the manifest."""
     out = Path(out)
@@ -340,13 +382,13 @@ def generate(runs: list[RunSpec], out: str | Path, workers: int = 2, progress=No
     workers = max(1, min(int(workers), len(runs)))
     if workers == 1:
         for rs in runs:
-            entries.append(run_one(rs, str(out)))
+            entries.append(run_one(rs, str(out), threads))
             if progress:
                 progress(entries[-1])
     else:
         import multiprocessing as mp
         with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as ex:
-            futs = [ex.submit(run_one, rs, str(out)) for rs in _by_model(runs)]
+            futs = [ex.submit(run_one, rs, str(out), threads) for rs in _by_model(runs)]
             for f in futs:
                 entries.append(f.result())
                 if progress:

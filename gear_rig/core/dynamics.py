@@ -507,7 +507,8 @@ class Newmark:
     the torque's, the loaded flank), the step is taken without the mesh (the teeth separate).
 
     Interface shared with the fast integrator (:mod:`gear_rig.core.stepper`): ``set_operating``,
-    ``equilibrium``, ``advance(n, hits)`` -> raw rows, ``get_state`` / ``set_state``.
+    ``equilibrium``, ``advance(n, hits)`` -> raw rows (``advance_states`` / ``outputs``: the
+    same in two halves; here the first does it all), ``get_state`` / ``set_state``.
     """
 
     name = "reference"
@@ -578,6 +579,13 @@ class Newmark:
         return self._Mlu.solve(r)
 
     # ---------------------------------------------------------------- stepping
+    def advance_states(self, n: int, hits=(), sample_rate: float | None = None) -> dict:
+        return self.advance(n, hits, sample_rate)
+
+    @staticmethod
+    def outputs(raw: dict) -> dict:
+        return raw
+
     def advance(self, n: int, hits=(), sample_rate: float | None = None) -> dict:
         """``n`` steps; ``hits``: list of (Hit, reduced unit load vector); returns raw rows
         ``y`` (n, n_y), mesh load ``F`` (n,), hammer force ``hammer`` (n,), pinion angle

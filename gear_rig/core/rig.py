@@ -490,9 +490,9 @@ class Rig:
         self.stepper.integ.set_mesh_modifier(self.faults)
         return fault
 
-    def fault_state(self) -> dict:
-        """Ground truth now (:meth:`gear_rig.core.faults.FaultSet.state`)."""
-        return self.faults.state(self.stepper.time)
+    def fault_state(self, t: float | None = None) -> dict:
+        """Ground truth at ``t`` s (default now: :meth:`gear_rig.core.faults.FaultSet.state`)."""
+        return self.faults.state(self.stepper.time if t is None else float(t))
 
     def _follow_profile(self, n: int) -> None:
         p = self.profile
@@ -517,9 +517,21 @@ class Rig:
         return int(self.stepper.sample)
 
     def step(self, n: int) -> Step:
+        """The next ``n`` samples: ``finish(begin(n))``."""
+        return self.finish(self.begin(n))
+
+    def begin(self, n: int) -> tuple:
+        """The physics half of :meth:`step` (set-points, hits, the integrator:
+        :meth:`Stepper.begin`); :meth:`finish` makes the :class:`Step` (outputs, sensor models),
+        in the order begun, possibly in another thread."""
         self._follow_profile(int(n))
         hits, self.hits = self.hits, []
-        b = self.stepper.step(int(n), hammer=hits)
+        return self.stepper.begin(int(n), hammer=hits), self.stepper.torque
+
+    def finish(self, begun: tuple) -> Step:
+        """The output half of :meth:`step` (see :meth:`begin`)."""
+        adv, t = begun
+        b = self.stepper.finish(adv)
         ch = b.channels()
         out, imu = {}, {}
         for s in self.sensors:
@@ -531,7 +543,6 @@ class Rig:
             pos, vals = self.down[s.name](np.nan_to_num(si))
             vals[:, [j for j in range(3) if j not in self.acc[s.name].cols]] = np.nan
             imu[s.name] = (pos, vals)
-        t = self.stepper.torque
         joints = {name: (r * float(b.pinion_angle[-1]), r * float(b.speed[-1]),
                          t if name == "pinion" else -t / r)
                   for name, r in self.ratios.items()}

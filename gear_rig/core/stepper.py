@@ -455,10 +455,10 @@ def _kernel_py(n, x, w, ecoef, tabs, ER, KER, rtabs, stabs, coff, roff, idx, fra
     return Fe
 
 
-def _table_terms_loop(y, Fo, idx, frac, tabs):
-    """``y[k] += F_k * sum_b lerp(tabs[b], idx[b, k], frac[b, k])`` (residual displacement and
-    acceleration feedthrough of the mesh load; compiled by numba)."""
-    n, n_y = y.shape
+def _table_terms_loop(yT, Fo, idx, frac, tabs):
+    """``yT[:, k] += F_k * sum_b lerp(tabs[b], idx[b, k], frac[b, k])`` (residual displacement
+    and acceleration feedthrough of the mesh load, channel-major ``yT``; compiled by numba)."""
+    n_y, n = yT.shape
     for k in range(n):
         F = Fo[k]
         for b in range(tabs.shape[0]):
@@ -466,14 +466,14 @@ def _table_terms_loop(y, Fo, idx, frac, tabs):
             f = frac[b, k]
             for c in range(n_y):
                 t0 = tabs[b, i, c]
-                y[k, c] += F * (t0 + f * (tabs[b, i + 1, c] - t0))
+                yT[c, k] += F * (t0 + f * (tabs[b, i + 1, c] - t0))
 
 
-def _table_terms_py(y, Fo, idx, frac, tabs):
+def _table_terms_py(yT, Fo, idx, frac, tabs):
     for b in range(tabs.shape[0]):
         i, f = idx[b], frac[b][:, None]
         t0 = tabs[b][i]
-        y += Fo[:, None] * (t0 + f * (tabs[b][i + 1] - t0))
+        yT += (Fo[:, None] * (t0 + f * (tabs[b][i + 1] - t0))).T
 
 
 def _cells_loop(x, scale, n, i_out, f_out):
@@ -511,15 +511,15 @@ def _compiled():
     global _KERNEL_NB, _TABLE_NB, _contact_sets
     if _KERNEL_NB is None and _numba is not None:
         _contact_sets = _numba.njit(cache=True, fastmath=True)(_contact_sets)
-        _KERNEL_NB = _numba.njit(cache=True, fastmath=True)(_kernel_loop)
-        _TABLE_NB = _numba.njit(cache=True, fastmath=True)(_table_terms_loop)
+        _KERNEL_NB = _numba.njit(cache=True, fastmath=True, nogil=True)(_kernel_loop)
+        _TABLE_NB = _numba.njit(cache=True, fastmath=True, nogil=True)(_table_terms_loop)
     return _KERNEL_NB
 
 
 def _compiled_cells():
     global _CELLS_NB
     if _CELLS_NB is None:
-        _CELLS_NB = _numba.njit(cache=True)(_cells_loop)
+        _CELLS_NB = _numba.njit(cache=True, nogil=True)(_cells_loop)
     return _CELLS_NB
 
 
@@ -1030,20 +1030,34 @@ class ModalIntegrator:
 
     def advance(self, n: int, hits=(), sample_rate: float | None = None) -> dict:
         """``n`` steps; returns raw rows ``y`` (n, n_y), mesh load ``F``, hammer force
-        ``hammer`` and pinion angle ``theta`` (n,) at the new steps."""
-        ys, Fs, Hs, ths = [], [], [], []
-        done = 0
+        ``hammer`` and pinion angle ``theta`` (n,) at the new steps:
+        ``outputs(advance_states(...))``."""
+        return self.outputs(self.advance_states(n, hits, sample_rate))
+
+    def advance_states(self, n: int, hits=(), sample_rate: float | None = None) -> list:
+        """The state half of :meth:`advance`: steps ``n`` and returns the modal states (chunks,
+        each with the output map in force when it was stepped) for :meth:`outputs`.  Only this
+        half changes the integrator, so the two may run in two threads (a pipeline:
+        ``gear_rig.dataset``); the compiled kernel releases the GIL."""
+        chunks, done = [], 0
         while done < n:
             m = min(CHUNK, n - done)
-            r = self._advance_chunk(m, hits, sample_rate)
-            ys.append(r["y"]), Fs.append(r["F"]), Hs.append(r["hammer"]), ths.append(r["theta"])
+            chunks.append(self._advance_chunk(m, hits, sample_rate))
             done += m
-        if not ys:
+        return chunks
+
+    def outputs(self, chunks: list) -> dict:
+        """The output half of :meth:`advance` (chunks of :meth:`advance_states`)."""
+        if not chunks:
             n_y = self.eq.outputs.n_y if self.eq.outputs is not None else 0
             return {"y": np.zeros((0, n_y)), "F": np.zeros(0), "hammer": np.zeros(0),
                     "theta": np.zeros(0)}
-        return {"y": np.concatenate(ys), "F": np.concatenate(Fs), "hammer": np.concatenate(Hs),
-                "theta": np.concatenate(ths)}
+        ys = [self._outputs(c) for c in chunks]
+        cat = (lambda a: a[0]) if len(chunks) == 1 else np.concatenate
+        y = ys[0] if len(ys) == 1 else np.concatenate([v.T for v in ys], axis=1).T
+        return {"y": y, "F": cat([c["F"] for c in chunks]),
+                "hammer": cat([c["hammer"] for c in chunks]),
+                "theta": cat([c["theta"] for c in chunks])}
 
     def _advance_chunk(self, n, hits, sample_rate):
         eq = self.eq
@@ -1082,26 +1096,34 @@ class ModalIntegrator:
         self.xi = x[:nc] + 1j * x[nc:]
         self.w = w
         self.step_index += n
-        y = self._outputs(X, W, Fo, idx[:, :, 2], frac[:, :, 2])
-        if len(ext_step):
-            y += yft
-        return {"y": y, "F": Fo, "hammer": hsum, "theta": thetas[:, 2]}
+        # the output map of this operating point goes with the states: set_operating builds
+        # new arrays, it never changes these in place
+        return {"X": X, "W": W, "F": Fo, "idx": idx[:, :, 2], "frac": frac[:, :, 2],
+                "yft": yft if len(ext_step) else None, "hammer": hsum, "theta": thetas[:, 2],
+                "map": (self.O2, self.OR, self.y0, self.Ftab)}
 
-    def _outputs(self, Xi, W, Fo, idx, frac):
+    def _outputs(self, c: dict) -> np.ndarray:
+        """Output rows of one chunk: ``y = Re(O xi) + O_R w + y_0 + F (residual table)``,
+        computed channel-major (``y.T``: the product ~30 % faster, each channel contiguous);
+        returns the (n, n_y) view."""
+        Fo = c["F"]
         if self.eq.outputs is None:
             return np.zeros((len(Fo), 0))
-        y = Xi @ self.O2 if self.nc else np.zeros((len(Fo), self.O2.shape[1]))
+        O2, OR, y0, Ftab = c["map"]
+        yT = O2.T @ c["X"].T if self.nc else np.zeros((O2.shape[1], len(Fo)))
         if self.nr:
-            y += W @ self.OR.T
-        y += self.y0
-        if self.has_mesh and self.Ftab.shape[0]:
+            yT += OR @ c["W"].T
+        yT += y0[:, None]
+        if self.has_mesh and Ftab.shape[0]:
+            idx, frac = np.ascontiguousarray(c["idx"]), np.ascontiguousarray(c["frac"])
             if self.kernel == "numba":
                 _compiled()
-                _TABLE_NB(y, Fo, np.ascontiguousarray(idx), np.ascontiguousarray(frac),
-                          self.Ftab)
+                _TABLE_NB(yT, Fo, idx, frac, Ftab)
             else:
-                _table_terms_py(y, Fo, idx, frac, self.Ftab)
-        return y
+                _table_terms_py(yT, Fo, idx, frac, Ftab)
+        if c["yft"] is not None:
+            yT += c["yft"].T
+        return yT.T
 
     def energy(self) -> float:
         """Kinetic + strain energy of the modal state plus the mesh spring's (and the residual
@@ -1224,6 +1246,16 @@ class Block:
             for j, d in enumerate(("u_x", "u_y", "u_z", "th_x", "th_y", "th_z")):
                 out[f"rim.{nm}.{d}"] = self.rim[:, i, j]
         return out
+
+
+@dataclass(frozen=True)
+class Advanced:
+    """A block stepped by :meth:`Stepper.begin`, not yet made a :class:`Block`: the
+    integrator's raw states, ``n`` samples after sample ``first``, at pinion speed ``speed``."""
+    states: object
+    n: int
+    first: int
+    speed: float
 
 
 class Stepper:
@@ -1363,7 +1395,16 @@ class Stepper:
         """Advance by ``n_samples`` output samples; ``hammer``: hits (:class:`Hit`, dicts or
         tuples ``(at, node, direction[, peak | force samples])``) to apply, ``at`` an absolute
         sample index (int) or time (float s).  A hit due before the block starts is applied from
-        the block's first sample on.  Returns the samples ``sample+1 .. sample+n``."""
+        the block's first sample on.  Returns the samples ``sample+1 .. sample+n``:
+        ``finish(begin(n_samples, hammer))``."""
+        return self.finish(self.begin(n_samples, hammer))
+
+    def begin(self, n_samples: int, hammer=()) -> Advanced:
+        """The physics half of :meth:`step`: advances the integrator and :attr:`sample` (the
+        clock of the set-points, faults and hits).  :meth:`finish` makes the :class:`Block`
+        (output map, stationary frame, filter, noise); finish blocks in the order begun.  The
+        two halves may run in two threads: a block can be stepped while the last is written
+        (the output map there: measured faster than in the physics thread)."""
         n = int(n_samples)
         if n < 0:
             raise ModelError(f"n_samples: {n_samples!r} is not allowed; allowed: >= 0")
@@ -1380,9 +1421,15 @@ class Stepper:
         for h in active:
             ang = float(self.integ.angle(round(h.start_time(fs) / self.dt)))
             hits.append((h, self.eq.point_force(h.node, h.direction, ang)))
-        raw = self.integ.advance(n * self.substeps, hits, fs)
+        states = self.integ.advance_states(n * self.substeps, hits, fs)
         self.pending = [h for h in self.pending if h.end_time(fs) > t_end]
-        return self._block(raw, n)
+        adv = Advanced(states, n, self.sample, self.speed_)
+        self.sample += n
+        return adv
+
+    def finish(self, adv: Advanced) -> Block:
+        """The output half of :meth:`step` (see :meth:`begin`)."""
+        return self._block(self.integ.outputs(adv.states), adv)
 
     def state(self) -> dict:
         """Everything needed to continue bit-identically (deep copy)."""
@@ -1411,14 +1458,14 @@ class Stepper:
         return out
 
     # ---------------------------------------------------------------- internals
-    def _block(self, raw, n) -> Block:
-        eq, out = self.eq, self.eq.outputs
+    def _block(self, raw, adv: Advanced) -> Block:
+        n, out = adv.n, self.eq.outputs
         th = raw["theta"]
         y = raw["y"]
         sl = out.slices() if out is not None else None
         nb = out.n_bearing if out is not None else 0
         n_y = y.shape[1]
-        Y = np.empty((len(th), n_y + 4))
+        Y = np.empty((len(th), n_y + 4), order="F")        # channel-major, as y
         Y[:, :n_y] = y
         if nb:                               # bearing accelerations to the stationary frame
             o = sl["bearing"].start
@@ -1431,13 +1478,12 @@ class Stepper:
         Y[:, n_y] = raw["F"]
         Y[:, n_y + 1] = raw["hammer"]
         Y[:, n_y + 2] = th
-        Y[:, n_y + 3] = self.speed_
+        Y[:, n_y + 3] = adv.speed
         if self.decimator is not None:
             Y = self.decimator(Y)
         elif self.substeps > 1:                       # antialias=False: every substeps-th
             Y = Y[self.substeps - 1::self.substeps]
-        idx = self.sample + 1 + np.arange(n)
-        self.sample += n
+        idx = adv.first + 1 + np.arange(n)
         nd = sl["bearing"].start if out is not None else 0
         nt = out.n_torsion if out is not None else 0
         nr = out.n_rim if out is not None else 0

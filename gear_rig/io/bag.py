@@ -34,10 +34,11 @@ from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 from rosbags.highlevel import AnyReader
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from .blocks import Block, Stitched, from_msg, is_block_msg, rosbags_factories, stitch, to_msg
+from .blocks import (FRAME_ID, Block, Stitched, from_msg, is_block_msg, rosbags_factories, stitch,
+                     to_msg)
 
 __all__ = ["POINTCLOUD2", "BLOCK_ENCODING", "DEFAULT_CHUNK_SIZE", "qos_profile", "jazzy_typestore",
            "BagWriter", "read_bag", "read_blocks", "read_messages", "Recovered", "recover"]
@@ -47,6 +48,8 @@ BLOCK_ENCODING = "PointCloud2 float64 table v1: sample_index, time, channels"
 DEFAULT_CHUNK_SIZE = 64 * 1024
 _MAGIC = b"\x89MCAP0\r\n"
 _ROSBAGS_MAX_CHUNK = 2**20  # rosbags' McapWriter closes a chunk past 1 MiB on its own
+_MSG_HEAD = struct.Struct("<BQHIQQ")   # MCAP Message: opcode, length, channel, sequence, times
+_MSG_FIXED = 2 + 4 + 8 + 8
 
 _TYPESTORE: Any = None
 
@@ -175,6 +178,11 @@ class BagWriter:
         if not self._chunk_control:
             warnings.warn("rosbags' McapWriter changed: chunk_size/flush are ignored, chunks "
                           "close at rosbags' own 1 MiB", RuntimeWarning, stacklevel=2)
+        # write_raw_many packs message records itself (the layout of rosbags' McapWriter.write)
+        self._pack = (self._chunk_control and hasattr(self._writer, "counts")
+                      and getattr(self._writer, "compression_mode", None) == CompressionMode.NONE
+                      and all(hasattr(storage, a) for a in ("channel_stats", "message_start_time",
+                                                            "message_end_time")))
         self._n_chunks = len(storage.chunks) if self._chunk_control else 0
         if hasattr(storage, "bio"):
             storage.bio.flush()  # the file header reaches the disk now, not with chunk 1
@@ -203,6 +211,13 @@ class BagWriter:
 
     def write_raw(self, topic: str, t_ns: int, data: bytes | bytearray | memoryview) -> None:
         """Write serialized CDR bytes at log time ``t_ns`` (ns)."""
+        self.write_raw_many(topic, (t_ns,), (data,))
+
+    def write_raw_many(self, topic: str, t_ns: Sequence[int], datas: Sequence[Any]) -> None:
+        """:meth:`write_raw` of several messages of one topic.  The MCAP message records are
+        packed here, as rosbags' ``McapWriter.write`` lays them out (the same bag, ~5x faster;
+        its 1 MiB chunk limit kept), or handed to rosbags one by one if its internals
+        changed."""
         if self._writer is None:
             raise ValueError(f"bag {self.path} is closed")
         try:
@@ -210,9 +225,34 @@ class BagWriter:
         except KeyError:
             raise KeyError(f"topic {topic!r} was not declared (have {sorted(self._conns)})") \
                 from None
-        self._writer.write(conn, int(t_ns), data)
-        self.counts[topic] += 1
-        self._maybe_close_chunk()
+        if not self._pack:
+            for t, d in zip(t_ns, datas):
+                self._writer.write(conn, int(t), d)
+                self.counts[topic] += 1
+                self._maybe_close_chunk()
+            return
+        cid = conn.id
+        storage, counts = self._writer.storage, self._writer.counts
+        pack = _MSG_HEAD.pack
+        for t, d in zip(t_ns, datas):
+            t = int(t)
+            if not isinstance(d, (bytes, bytearray)):
+                d = memoryview(d).cast("B")             # its length in bytes
+            chunk = storage.chunk
+            bio = chunk.bio
+            storage.message_start_time = min(t, storage.message_start_time)
+            storage.message_end_time = max(t, storage.message_end_time)
+            storage.channel_stats[cid] += 1
+            chunk.message_start_time = min(t, chunk.message_start_time)
+            chunk.message_end_time = max(t, chunk.message_end_time)
+            chunk.msgs[cid].append((t, bio.tell()))
+            bio.write(pack(0x05, _MSG_FIXED + len(d), cid, 0, t, t))
+            bio.write(d)
+            if bio.tell() > _ROSBAGS_MAX_CHUNK:
+                storage.close_chunk()
+            counts[cid] += 1
+            self.counts[topic] += 1
+            self._maybe_close_chunk()
 
     def write(self, topic: str, t_ns: int, msg: Any) -> None:
         """Write a rosbags typestore message, a :class:`Block`, or CDR bytes."""
@@ -237,20 +277,39 @@ class BagWriter:
         the same columns, length and frame as the previous one on the topic re-use its CDR
         bytes: only the stamp and the data are packed in (what ``serialize_cdr`` gives)."""
         key = (tuple(block.names), block.n, block.frame_id)
-        tpl = self._block_cdr.get(topic)
-        if tpl is None or tpl[0] != key:
+        if not self._same_block(topic, key):
             msg = to_msg(block, **rosbags_factories(self.typestore))
             data = bytes(self.typestore.serialize_cdr(msg, POINTCLOUD2))
             n_data = 8 * len(key[0]) * block.n
             self._block_cdr[topic] = (key, data, len(data) - 1 - n_data, n_data)
-        else:
-            _, tpl_data, off, n_data = tpl
-            buf = bytearray(tpl_data)
-            sec, nanosec = divmod(block.stamp_ns, 1_000_000_000)
-            struct.pack_into("<iI", buf, 4, sec, nanosec)
-            buf[off:off + n_data] = np.ascontiguousarray(block.table(), dtype="<f8").tobytes()
-            data = buf                         # written (copied) into the chunk at once
-        self.write_raw(topic, block.stamp_ns if t_ns is None else t_ns, data)
+            self.write_raw(topic, block.stamp_ns if t_ns is None else t_ns, data)
+            return
+        self._write_packed(topic, block.stamp_ns, block.table(), t_ns)
+
+    def write_table(self, topic: str, stamp_ns: int, names: Sequence[str], table: np.ndarray,
+                    t_ns: int | None = None) -> None:
+        """:meth:`write_block` of the block whose :meth:`Block.table` is ``table`` (float64
+        ``(N, columns)``, columns ``names``: sample_index, time, channels; frame
+        ``FRAME_ID``), without making the Block (a new layout is made one, and checked)."""
+        table = np.asarray(table)
+        if not self._same_block(topic, (tuple(names), table.shape[0], FRAME_ID)):
+            self.write_block(topic, Block(
+                stamp_ns=stamp_ns, sample_index=table[:, 0].astype(np.int64), time=table[:, 1],
+                channels={c: table[:, 2 + i] for i, c in enumerate(names[2:])}), t_ns)
+            return
+        self._write_packed(topic, stamp_ns, table, t_ns)
+
+    def _same_block(self, topic: str, key: tuple) -> bool:
+        tpl = self._block_cdr.get(topic)
+        return tpl is not None and tpl[0] == key
+
+    def _write_packed(self, topic: str, stamp_ns: int, table: np.ndarray, t_ns) -> None:
+        _, tpl_data, off, n_data = self._block_cdr[topic]
+        buf = bytearray(tpl_data)
+        sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        struct.pack_into("<iI", buf, 4, sec, nanosec)
+        buf[off:off + n_data] = np.ascontiguousarray(table, dtype="<f8").data.cast("B")
+        self.write_raw(topic, stamp_ns if t_ns is None else t_ns, buf)  # copied into the chunk
 
     def _maybe_close_chunk(self) -> None:
         if not self._chunk_control:

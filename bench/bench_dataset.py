@@ -1,10 +1,12 @@
 """Dataset generation speed and memory (issue: >= 10x real time per run, both cores busy,
 < 1 GiB a run): `gear-rig dataset` of the running scenario with a growing crack.
 
-    python bench/bench_dataset.py [--runs 4] [--duration 10] [--workers 2] [--cutoff-hz HZ]
+    python bench/bench_dataset.py [--runs 4] [--duration 10] [--workers 1] [--threads 2]
+                                  [--cutoff-hz HZ] [--model elastic] [--json]
 
-Prints each run's real-time factor (simulated / wall time of the run's stepping and writing;
-the ~8 s model reduction once per worker is shown apart), peak RSS, bag size, and the totals."""
+Prints each run's real-time factor (simulated / wall time of the whole run: stepping, sensors,
+the bag written, closed and hashed; the ~8 s model reduction once per worker is shown apart),
+its CPU time / wall time (``cores_busy``), peak RSS, bag size, and the totals."""
 import argparse
 import json
 import shutil
@@ -20,7 +22,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=4)
     ap.add_argument("--duration", type=float, default=10.0)
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--cutoff-hz", type=float, default=None)
     ap.add_argument("--threads", type=int, default=2, choices=(1, 2))
     ap.add_argument("--model", default="elastic")
@@ -41,6 +43,7 @@ def main() -> None:
         shutil.rmtree(out, ignore_errors=True)
     wall = time.perf_counter() - t0
     rows = [{"bag": e["bag"], "rtf": e["real_time_factor"], "wall_s": e["wall_s"],
+             "cores_busy": e["cores_busy"],
              "build_s": e["build_s"], "peak_rss_mib": e["peak_rss_mib"],
              "bag_mib": sizes[e["bag"]] / 2**20} for e in man["runs"]]
     summary = {"runs": a.runs, "duration_s": a.duration, "workers": a.workers, "threads": a.threads,
@@ -54,11 +57,13 @@ def main() -> None:
         print(json.dumps(summary))
         return
     for r in rows:
-        print(f"{r['bag']}: {r['rtf']:.2f}x real time ({r['wall_s']:.2f} s; model build "
+        print(f"{r['bag']}: {r['rtf']:.2f}x real time ({r['wall_s']:.2f} s, "
+              f"{r['cores_busy']:.2f} cores busy; model build "
               f"{r['build_s']:.1f} s), peak RSS {r['peak_rss_mib']:.0f} MiB, bag "
               f"{r['bag_mib']:.0f} MiB")
     print(f"per run: min {summary['per_run_rtf_min']:.2f}x, mean "
-          f"{summary['per_run_rtf_mean']:.2f}x real time ({a.workers} workers, cut-off "
+          f"{summary['per_run_rtf_mean']:.2f}x real time ({a.workers} workers x {a.threads} "
+          f"threads, cut-off "
           f"{summary['cutoff_hz']:g} Hz); peak RSS {summary['peak_rss_mib_max']:.0f} MiB; "
           f"all {a.runs * a.duration:g} s of data in {wall:.1f} s "
           f"({summary['aggregate_rtf']:.2f}x incl. model builds)")

@@ -380,8 +380,11 @@ def _add_rig_commands(sub) -> None:
     d.add_argument("--out", required=True, metavar="DIR", help="new or empty directory")
     d.add_argument("--duration", type=float, default=10.0, help="seconds per run (default 10)")
     d.add_argument("--seed", type=int, default=0, help="run i has seed SEED + i (default 0)")
-    d.add_argument("--workers", type=_positive_int, default=2,
-                   help="processes (default 2: both cores)")
+    d.add_argument("--workers", type=_positive_int, default=1,
+                   help="processes (default 1)")
+    d.add_argument("--threads", type=int, default=2, choices=(1, 2),
+                   help="threads a run (default 2: the physics steps ahead while the bag is "
+                        "written, both cores busy; --workers 2 --threads 1: a run a core)")
     d.add_argument("--model", default="elastic", choices=MODELS,
                    help=MODEL_HELP)
     d.add_argument("--cutoff-hz", type=float, default=None,
@@ -415,10 +418,10 @@ def _cmd_dataset(args) -> int:
         print(f"{e['bag']}: {e['sim_s']:.1f} s in {e['wall_s']:.1f} s "
               f"({e['real_time_factor']:.1f}x real time, model {e['build_s']:.1f} s), "
               f"peak RSS {e['peak_rss_mib']:.0f} MiB, params {e['params']}", flush=True)
-    man = dataset.generate(runs, args.out, args.workers, progress=show)
+    man = dataset.generate(runs, args.out, args.workers, progress=show, threads=args.threads)
     print(f"{len(man['runs'])} runs, {man['sim_s']:.1f} s of data in {man['wall_s']:.1f} s "
           f"({man['aggregate_real_time_factor']:.1f}x real time overall, {man['workers']} "
-          f"workers); manifest: {args.out}/manifest.json")
+          f"workers x {man['threads']} threads); manifest: {args.out}/manifest.json")
     return 0
 
 

@@ -14,7 +14,6 @@ reduced stepper (built at the scenario's speed; each run resets it to its own op
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import os
@@ -34,7 +33,8 @@ from .core.errors import ConfigError
 from .core.profile import Profile
 from .io.check import NAMESPACE as NS        # the namespace bag check reads
 
-STEP_BLOCKS = 8               # rig blocks simulated per Rig.step call (measured best of 1, 2, 4, 10)
+STEP_BLOCKS = 8               # rig blocks per Rig.step at a constant operating point (one
+                              # kernel chunk; bench_dataset: 1: 5.9x, 2: 8.4x, 4: 8.8x, 8: 11x)
 PIPELINE_DEPTH = 2            # steps the physics thread may run ahead of the writer
 _NS = 1_000_000_000
 
@@ -227,7 +227,9 @@ def run_one(rs: RunSpec, out_dir: str, threads: int = 2) -> dict:
     t_build = time.perf_counter()
     with threadpool_limits(1):
         r = _rig(rs)
-        build_s = time.perf_counter() - t_build
+        t0 = time.perf_counter()              # the run: all but the (shared) model's build
+        cpu0 = _cpu_s()
+        build_s = t0 - t_build
         ts = jazzy_typestore()
         info = r.info(rs.block)
         sensors = list(r.acc)
@@ -242,8 +244,8 @@ def run_one(rs: RunSpec, out_dir: str, threads: int = 2) -> dict:
         M = _Messages(ts)
         n_blocks = int(math.ceil(rs.duration * r.fs / rs.block))
         truth = [r.fault_state()]
-        t0 = time.perf_counter()
         with BagWriter(path, topics, chunk_size=2**20, flush_interval_s=None, typestore=ts,
+                       digest=True,
                        custom_data={"gear_rig.recorder.namespace": NS,
                                     "gear_rig.dataset.run": json.dumps(_entry_spec(rs))}) as w:
             w.write(f"{NS}/rig/info", 0, M.string(json.dumps(info)))
@@ -251,8 +253,9 @@ def run_one(rs: RunSpec, out_dir: str, threads: int = 2) -> dict:
             next_truth = 1.0
             var = {n: [a.std ** 2 if ax in a.spec.axes else -1.0 for ax in "xyz"]
                    for n, a in r.acc.items()}
-            sizes = [min(STEP_BLOCKS, n_blocks - k) * rs.block
-                     for k in range(0, n_blocks, STEP_BLOCKS)]     # physics in long steps,
+            per = 1 if r.profile is not None else STEP_BLOCKS   # a profile: followed each
+            sizes = [min(per, n_blocks - k) * rs.block           # block, as the simulator
+                     for k in range(0, n_blocks, per)]           # node does
             names = None
             for s in (_pipelined(r, sizes) if threads == 2 else map(r.step, sizes)):
                 names = names or ["sample_index", "time", *s.columns]
@@ -281,14 +284,21 @@ def run_one(rs: RunSpec, out_dir: str, threads: int = 2) -> dict:
                     w.write(f"{NS}/diagnostics", t_ns, M.diag(t_end, r, s))
                     next_truth = math.floor(t_end) + 1.0
         wall = time.perf_counter() - t0
+        cpu = _cpu_s() - cpu0
     sim = n_blocks * rs.block / r.fs
     return {**_entry_spec(rs), "bag": rs.name, "samples": n_blocks * rs.block,
             "sim_s": sim, "build_s": build_s, "wall_s": wall, "real_time_factor": sim / wall,
+            "cpu_s": cpu, "cores_busy": cpu / wall,
             "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
             "worker_pid": os.getpid(),
             "clipped": {n: a.clipped for n, a in r.acc.items()},
-            "fault_truth": truth, "messages": dict(w.counts),
-            "sha256": _digest(path)}
+            "fault_truth": truth, "messages": dict(w.counts), "sha256": w.sha256}
+
+
+def _cpu_s() -> float:
+    """CPU time of this process, all its threads (s)."""
+    ru = resource.getrusage(resource.RUSAGE_SELF)
+    return ru.ru_utime + ru.ru_stime
 
 
 def _entry_spec(rs: RunSpec) -> dict:
@@ -296,13 +306,6 @@ def _entry_spec(rs: RunSpec) -> dict:
             "duration_s": rs.duration, "speed_rad_s": rs.speed, "torque_n_m": rs.torque,
             "faults": list(rs.faults), "overrides": list(rs.overrides), "profile": rs.profile,
             "cutoff_hz": rs.cutoff_hz, "params": rs.params}
-
-
-def _digest(path: Path) -> str:
-    h = hashlib.sha256()
-    for f in sorted(path.glob("*.mcap")):
-        h.update(f.read_bytes())
-    return h.hexdigest()
 
 
 class _Messages:
@@ -368,10 +371,14 @@ class _Messages:
 # --------------------------------------------------------------------------------------------
 # the whole dataset
 # --------------------------------------------------------------------------------------------
-def generate(runs: list[RunSpec], out: str | Path, workers: int = 2, progress=None,
+def generate(runs: list[RunSpec], out: str | Path, workers: int = 1, progress=None,
              threads: int = 2) -> dict:
-    """Run ``runs`` on ``workers`` processes into ``out`` (a new or empty directory); writes
-    ``manifest.json`` (and ``manifest.csv``) and returns the manifest."""
+    """Run ``runs`` on ``workers`` processes of ``threads`` threads each (:func:`run_one`)
+    into ``out`` (a new or empty directory); writes ``manifest.json`` (and ``manifest.csv``)
+    and returns the manifest.  Default 1 x 2: each run on both cores (bench_dataset: ~11x
+    real time a run; 2 x 1 gives the same total for a few runs, ~6.5x a run)."""
+    if threads not in (1, 2):
+        raise ConfigError(f"--threads: {threads!r} is not allowed; allowed: 1 or 2")
     out = Path(out)
     if out.exists() and any(out.iterdir()):
         raise ConfigError(f"--out: {str(out)!r} is not allowed; allowed: a new or empty "
@@ -397,6 +404,7 @@ def generate(runs: list[RunSpec], out: str | Path, workers: int = 2, progress=No
     wall = time.perf_counter() - t0
     sim = sum(e["sim_s"] for e in entries)
     man = {"gear_rig_dataset": 1, "created_by": "gear-rig dataset", "workers": workers,
+           "threads": threads,
            "runs": entries, "wall_s": wall, "sim_s": sim,
            "aggregate_real_time_factor": sim / wall if wall > 0 else 0.0}
     (out / "manifest.json").write_text(json.dumps(man, indent=1, default=_json))

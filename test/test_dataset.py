@@ -128,3 +128,50 @@ def test_packed_imu_bytes_equal_serialize_cdr():
                 linear_acceleration_covariance=cov)
             want = bytes(ts.serialize_cdr(msg, "sensor_msgs/msg/Imu"))
             assert m.imu_cdr([t], name, np.array([v]), var)[0] == want, (name, t)
+
+
+def test_pipelined_run_writes_the_serial_bag(tmp_path):
+    """threads=2 (physics a thread ahead of the writer) writes the bag threads=1 writes, through
+    a profile (output maps rebuilt on the way) and a growing crack; the manifest's sha256 is
+    the file's."""
+    import hashlib
+    prof = {"speed": [[0.0, 400.0], [0.3, 480.0]], "rebuild_rad_s": 20.0}
+    rs = dataset.plan("running", 1, 0.4, seed=5, faults=[CRACK], profile=prof, **KW)[0]
+    a = dataset.run_one(rs, str(tmp_path / "a"), threads=1)
+    b = dataset.run_one(rs, str(tmp_path / "b"), threads=2)
+    assert a["sha256"] == b["sha256"] and a["messages"] == b["messages"]
+    mcap = next((tmp_path / "b" / rs.name).glob("*.mcap"))
+    assert b["sha256"] == hashlib.sha256(mcap.read_bytes()).hexdigest()
+    sp = read_blocks(tmp_path / "b" / rs.name, "/gear_rig/daq/blocks").channels["speed"]
+    assert sp[0] < 402.0 and sp[-1] == 480.0
+    assert len(np.unique(sp[:1024])) == 2            # the profile followed block by block
+
+
+class _FakeRig:
+    def __init__(self, fail_at=None):
+        self.fail_at, self.begun = fail_at, 0
+
+    def begin(self, n):
+        self.begun += 1
+        if self.begun == self.fail_at:
+            raise RuntimeError("physics failed")
+        return n
+
+    def finish(self, n):
+        return n
+
+
+def _physics_threads():
+    import threading
+    return [t for t in threading.enumerate() if t.name == "gear_rig.dataset.physics"]
+
+
+def test_pipeline_raises_the_physics_error_and_stops_its_thread():
+    with pytest.raises(RuntimeError, match="physics failed"):
+        list(dataset._pipelined(_FakeRig(fail_at=3), [1] * 10))
+    assert not _physics_threads()
+    r = _FakeRig()
+    gen = dataset._pipelined(r, list(range(100)), depth=2)
+    assert [next(gen) for _ in range(3)] == [0, 1, 2]
+    gen.close()                            # the writer gave up: the physics stops too
+    assert not _physics_threads() and r.begun < 10

@@ -459,14 +459,18 @@ def _table_terms_loop(yT, Fo, idx, frac, tabs):
     """``yT[:, k] += F_k * sum_b lerp(tabs[b], idx[b, k], frac[b, k])`` (residual displacement
     and acceleration feedthrough of the mesh load, channel-major ``yT``; compiled by numba)."""
     n_y, n = yT.shape
+    a = np.empty(n_y)                  # one sample's terms, contiguous (the loop vectorises)
     for k in range(n):
-        F = Fo[k]
+        a[:] = 0.0
         for b in range(tabs.shape[0]):
             i = idx[b, k]
             f = frac[b, k]
             for c in range(n_y):
                 t0 = tabs[b, i, c]
-                yT[c, k] += F * (t0 + f * (tabs[b, i + 1, c] - t0))
+                a[c] += t0 + f * (tabs[b, i + 1, c] - t0)
+        F = Fo[k]
+        for c in range(n_y):
+            yT[c, k] += F * a[c]
 
 
 def _table_terms_py(yT, Fo, idx, frac, tabs):

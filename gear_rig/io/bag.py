@@ -15,10 +15,13 @@
 """
 from __future__ import annotations
 
+import hashlib
 import io
 import os
+import queue
 import shutil
 import struct
+import threading
 import time as _time
 import warnings
 from collections.abc import Mapping, Sequence
@@ -126,6 +129,42 @@ def _qos_list(value: Any) -> list[Qos]:
 
 
 # -- writer ------------------------------------------------------------------------------------
+class _HashedFile:
+    """The .mcap file object rosbags writes to, hashing every byte on its way out (sha256 of
+    the whole file at :meth:`close`, no re-read; ``head``: the bytes already in the file).  The
+    hashing runs in a helper thread (hashlib releases the GIL): off the writer's critical path."""
+
+    def __init__(self, f: Any, head: bytes) -> None:
+        self.f = f
+        self.sha256 = hashlib.sha256(head)
+        self.hexdigest: str | None = None
+        self._q: queue.SimpleQueue = queue.SimpleQueue()
+        self._t = threading.Thread(target=self._hash, name="gear_rig.bag.sha256", daemon=True)
+        self._t.start()
+
+    def _hash(self) -> None:
+        while (b := self._q.get()) is not None:
+            self.sha256.update(b)
+
+    def write(self, b: Any) -> int:
+        b = bytes(b)                           # rosbags re-uses its buffers
+        self._q.put(b)
+        return self.f.write(b)
+
+    def tell(self) -> int:
+        return self.f.tell()
+
+    def flush(self) -> None:
+        self.f.flush()
+
+    def close(self) -> None:
+        self.f.close()
+        if self.hexdigest is None:
+            self._q.put(None)
+            self._t.join()
+            self.hexdigest = self.sha256.hexdigest()
+
+
 class BagWriter:
     """rosbag2 (version 8, MCAP storage) writer with small, flushed chunks.
 
@@ -133,13 +172,16 @@ class BagWriter:
     keep-last 1000), a preset name (``"reliable"``, ``"sensor_data"``, ``"transient_local"``),
     a rosbags ``Qos``, a dict of :func:`qos_profile` arguments or an rclpy ``QoSProfile``.
     ``chunk_size`` (bytes, at most 1 MiB) bounds what a SIGKILL loses; ``flush_interval_s``
-    closes a non-empty chunk after that much wall time (None: size only). Use as a context
-    manager: the bag is closed (footer + metadata.yaml) even when the body raises.
+    closes a non-empty chunk after that much wall time (None: size only).  ``digest``: the
+    sha256 of the .mcap file, computed as it is written, is :attr:`sha256` after
+    :meth:`close`.  Use as a context manager: the bag is closed (footer + metadata.yaml) even
+    when the body raises.
     """
 
     def __init__(self, path: str | os.PathLike, topics: Mapping[str, Any], *,
                  chunk_size: int = DEFAULT_CHUNK_SIZE, flush_interval_s: float | None = 1.0,
-                 typestore: Any = None, custom_data: Mapping[str, str] | None = None) -> None:
+                 typestore: Any = None, custom_data: Mapping[str, str] | None = None,
+                 digest: bool = False) -> None:
         if not 0 < chunk_size <= _ROSBAGS_MAX_CHUNK:
             raise ValueError(f"chunk_size must be in (0, {_ROSBAGS_MAX_CHUNK}], got {chunk_size}")
         self.path = Path(path)
@@ -179,13 +221,21 @@ class BagWriter:
             warnings.warn("rosbags' McapWriter changed: chunk_size/flush are ignored, chunks "
                           "close at rosbags' own 1 MiB", RuntimeWarning, stacklevel=2)
         # write_raw_many packs message records itself (the layout of rosbags' McapWriter.write)
-        self._pack = (self._chunk_control and hasattr(self._writer, "counts")
+        self._pack = (self._chunk_control and all(hasattr(self._writer, a) for a in (
+                          "counts", "min_timestamp", "max_timestamp"))
                       and getattr(self._writer, "compression_mode", None) == CompressionMode.NONE
                       and all(hasattr(storage, a) for a in ("channel_stats", "message_start_time",
                                                             "message_end_time")))
         self._n_chunks = len(storage.chunks) if self._chunk_control else 0
+        self.sha256: str | None = None
+        self._hashed = None
         if hasattr(storage, "bio"):
             storage.bio.flush()  # the file header reaches the disk now, not with chunk 1
+            if digest:
+                storage.bio = self._hashed = _HashedFile(storage.bio,
+                                                         self.mcap_path.read_bytes())
+        elif digest:
+            raise ValueError("digest: rosbags' McapWriter changed; allowed: digest=False")
         self._chunk_started = _time.monotonic()
 
     def add_topic(self, topic: str, msgtype: str, qos: Any = None) -> None:
@@ -232,7 +282,8 @@ class BagWriter:
                 self._maybe_close_chunk()
             return
         cid = conn.id
-        storage, counts = self._writer.storage, self._writer.counts
+        writer = self._writer
+        storage, counts = writer.storage, writer.counts
         pack = _MSG_HEAD.pack
         for t, d in zip(t_ns, datas):
             t = int(t)
@@ -240,6 +291,8 @@ class BagWriter:
                 d = memoryview(d).cast("B")             # its length in bytes
             chunk = storage.chunk
             bio = chunk.bio
+            writer.min_timestamp = min(t, writer.min_timestamp)
+            writer.max_timestamp = max(t, writer.max_timestamp)
             storage.message_start_time = min(t, storage.message_start_time)
             storage.message_end_time = max(t, storage.message_end_time)
             storage.channel_stats[cid] += 1
@@ -341,6 +394,9 @@ class BagWriter:
         writer, self._writer = self._writer, None
         if writer is not None:
             writer.close()
+            if self._hashed is not None:
+                self._hashed.close()           # (rosbags closed it: joins the hashing)
+                self.sha256 = self._hashed.hexdigest
 
     def __enter__(self) -> BagWriter:
         return self

@@ -344,3 +344,63 @@ def test_repeated_blocks_are_packed_as_serialize_cdr_would(tmp_path):
     want = [bytes(ts.serialize_cdr(to_msg(b, **rosbags_factories(ts)), POINTCLOUD2))
             for b in blocks]
     assert got == want
+
+
+@pytest.mark.parametrize("chunk_size", [16 * 1024, 2**20])
+def test_packed_records_are_rosbags_own_bytes(tmp_path, chunk_size):
+    """write_raw / write_raw_many pack the MCAP message records themselves; the bag (file and
+    metadata) is byte for byte the one rosbags' own writer gives, across chunk closes (ours at
+    chunk_size, rosbags' past 1 MiB: 700 kB blocks cross both)."""
+    ts = jazzy_typestore()
+    Float64 = ts.types["std_msgs/msg/Float64"]
+    big = [make_block(k * 20000, k * 20000 / FS, FS, {f"c{j}": np.full(20000, k + j * 0.5)
+                                                       for j in range(2)}) for k in range(4)]
+
+    def write(path, pack):
+        with BagWriter(path, TOPICS, chunk_size=chunk_size, flush_interval_s=None) as w:
+            w._pack = w._pack and pack
+            for k in range(6):
+                b = daq_block(k)
+                w.write_block(DAQ, b)
+                w.write(SPEED, b.stamp_ns + 1, Float64(data=float(k)))
+                cdr = bytes(ts.serialize_cdr(imu(ts, b.stamp_ns, k), "sensor_msgs/msg/Imu"))
+                w.write_raw_many(IMU, [b.stamp_ns + 2 + j for j in range(50)], [cdr] * 50)
+            for b in big:
+                w.write_block(DAQ, b)
+                w.write_raw(SPEED, b.stamp_ns, memoryview(
+                    bytes(ts.serialize_cdr(Float64(data=1.5), "std_msgs/msg/Float64"))))
+            return dict(w.counts)
+
+    p, r = tmp_path / "packed" / "bag", tmp_path / "rosbags" / "bag"
+    assert write(p, True) == write(r, False)
+    for name in ("bag.mcap", "metadata.yaml"):
+        assert (p / name).read_bytes() == (r / name).read_bytes(), name
+    with open(p / "bag.mcap", "rb") as f:
+        assert len(make_reader(f).get_summary().chunk_indexes) >= 3
+
+
+def test_write_table_is_write_block(tmp_path):
+    """write_table (the dataset's path: a block as its table, no Block made) writes the bytes
+    write_block does, on the template path and after a change of layout."""
+    blocks = [daq_block(0), daq_block(1), daq_block(2, n=100), daq_block(3, n=100),
+              make_block(2000, 2000 / FS, FS, {"dte": np.arange(N) * 1e-9})]
+    with BagWriter(tmp_path / "a", {DAQ: POINTCLOUD2}) as w:
+        for b in blocks:
+            w.write_block(DAQ, b)
+    with BagWriter(tmp_path / "b", {DAQ: POINTCLOUD2}) as w:
+        for b in blocks:
+            w.write_table(DAQ, b.stamp_ns, b.names, b.table())
+    a = [bytes(d) for _, d in read_messages(tmp_path / "a", DAQ, raw=True)]
+    assert a == [bytes(d) for _, d in read_messages(tmp_path / "b", DAQ, raw=True)]
+    assert len(a) == len(blocks)
+
+
+def test_digest_is_the_sha256_of_the_file(tmp_path):
+    import hashlib
+    path = tmp_path / "d"
+    with BagWriter(path, TOPICS, chunk_size=4096, digest=True) as w:
+        for k in range(30):
+            w.write_block(DAQ, daq_block(k))
+        assert w.sha256 is None                         # known once closed
+    assert w.sha256 == hashlib.sha256((path / "d.mcap").read_bytes()).hexdigest()
+    assert read_blocks(path, DAQ).n_missing == 0

@@ -175,6 +175,7 @@ def _rig(rs: RunSpec):
     base = _CACHE.get(key)
     if base is None:
         base = rig_mod.Rig(rs.scenario, rs.model, faults=_bearing_faults(rs), **kw)
+        base.step(rs.block)                 # loads the compiled kernels: set-up, not the run
         _CACHE.clear()                      # one model per worker at a time (memory)
         _CACHE[key] = base
     return rig_mod.Rig(rs.scenario, rs.model, speed=rs.speed, torque=rs.torque,

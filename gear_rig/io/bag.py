@@ -259,15 +259,15 @@ class BagWriter:
     def closed(self) -> bool:
         return self._writer is None
 
-    def write_raw(self, topic: str, t_ns: int, data: bytes | bytearray | memoryview) -> None:
-        """Write serialized CDR bytes at log time ``t_ns`` (ns)."""
+    def write_raw(self, topic: str, t_ns: int, data: Any) -> None:
+        """Write serialized CDR bytes (or a tuple of their parts) at log time ``t_ns`` (ns)."""
         self.write_raw_many(topic, (t_ns,), (data,))
 
     def write_raw_many(self, topic: str, t_ns: Sequence[int], datas: Sequence[Any]) -> None:
-        """:meth:`write_raw` of several messages of one topic.  The MCAP message records are
-        packed here, as rosbags' ``McapWriter.write`` lays them out (the same bag, ~5x faster;
-        its 1 MiB chunk limit kept), or handed to rosbags one by one if its internals
-        changed."""
+        """:meth:`write_raw` of several messages of one topic (each bytes-like, or a tuple of
+        bytes-like parts of one message).  The MCAP message records are packed here, as
+        rosbags' ``McapWriter.write`` lays them out (the same bag, ~5x faster; its 1 MiB chunk
+        limit kept), or handed to rosbags one by one if its internals changed."""
         if self._writer is None:
             raise ValueError(f"bag {self.path} is closed")
         try:
@@ -277,7 +277,7 @@ class BagWriter:
                 from None
         if not self._pack:
             for t, d in zip(t_ns, datas):
-                self._writer.write(conn, int(t), d)
+                self._writer.write(conn, int(t), b"".join(d) if isinstance(d, tuple) else d)
                 self.counts[topic] += 1
                 self._maybe_close_chunk()
             return
@@ -287,8 +287,9 @@ class BagWriter:
         pack = _MSG_HEAD.pack
         for t, d in zip(t_ns, datas):
             t = int(t)
-            if not isinstance(d, (bytes, bytearray)):
-                d = memoryview(d).cast("B")             # its length in bytes
+            parts = d if isinstance(d, tuple) else (d,)
+            size = sum(len(b) if isinstance(b, (bytes, bytearray)) else memoryview(b).nbytes
+                       for b in parts)
             chunk = storage.chunk
             bio = chunk.bio
             writer.min_timestamp = min(t, writer.min_timestamp)
@@ -299,8 +300,9 @@ class BagWriter:
             chunk.message_start_time = min(t, chunk.message_start_time)
             chunk.message_end_time = max(t, chunk.message_end_time)
             chunk.msgs[cid].append((t, bio.tell()))
-            bio.write(pack(0x05, _MSG_FIXED + len(d), cid, 0, t, t))
-            bio.write(d)
+            bio.write(pack(0x05, _MSG_FIXED + size, cid, 0, t, t))
+            for b in parts:
+                bio.write(b)
             if bio.tell() > _ROSBAGS_MAX_CHUNK:
                 storage.close_chunk()
             counts[cid] += 1
@@ -358,11 +360,12 @@ class BagWriter:
 
     def _write_packed(self, topic: str, stamp_ns: int, table: np.ndarray, t_ns) -> None:
         _, tpl_data, off, n_data = self._block_cdr[topic]
-        buf = bytearray(tpl_data)
+        head = bytearray(tpl_data[:off])
         sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
-        struct.pack_into("<iI", buf, 4, sec, nanosec)
-        buf[off:off + n_data] = np.ascontiguousarray(table, dtype="<f8").data.cast("B")
-        self.write_raw(topic, stamp_ns if t_ns is None else t_ns, buf)  # copied into the chunk
+        struct.pack_into("<iI", head, 4, sec, nanosec)
+        data = np.ascontiguousarray(table, dtype="<f8").data.cast("B")
+        self.write_raw(topic, stamp_ns if t_ns is None else t_ns,    # the parts go into the
+                       (head, data, tpl_data[off + n_data:]))        # chunk as they are
 
     def _maybe_close_chunk(self) -> None:
         if not self._chunk_control:

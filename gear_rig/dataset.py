@@ -224,6 +224,7 @@ def run_one(rs: RunSpec, out_dir: str, threads: int = 2) -> dict:
     from threadpoolctl import threadpool_limits
 
     from .io.bag import BagWriter, jazzy_typestore
+    _check_threads(threads)
 
     t_build = time.perf_counter()
     with threadpool_limits(1):
@@ -294,6 +295,11 @@ def run_one(rs: RunSpec, out_dir: str, threads: int = 2) -> dict:
             "worker_pid": os.getpid(),
             "clipped": {n: a.clipped for n, a in r.acc.items()},
             "fault_truth": truth, "messages": dict(w.counts), "sha256": w.sha256}
+
+
+def _check_threads(threads) -> None:
+    if threads not in (1, 2):
+        raise ConfigError(f"--threads: {threads!r} is not allowed; allowed: 1 or 2")
 
 
 def _cpu_s() -> float:
@@ -378,8 +384,7 @@ def generate(runs: list[RunSpec], out: str | Path, workers: int = 1, progress=No
     into ``out`` (a new or empty directory); writes ``manifest.json`` (and ``manifest.csv``)
     and returns the manifest.  Default 1 x 2: each run on both cores (bench_dataset: ~11x
     real time a run; 2 x 1 gives the same total for a few runs, ~6.5x a run)."""
-    if threads not in (1, 2):
-        raise ConfigError(f"--threads: {threads!r} is not allowed; allowed: 1 or 2")
+    _check_threads(threads)
     out = Path(out)
     if out.exists() and any(out.iterdir()):
         raise ConfigError(f"--out: {str(out)!r} is not allowed; allowed: a new or empty "
@@ -429,7 +434,7 @@ def _json(o):
 def _csv(path: Path, entries) -> None:
     keys = sorted({k for e in entries for k in e["params"]})
     cols = ["run", "bag", "seed", "speed_rad_s", "torque_n_m", *keys, "faults", "sim_s", "wall_s",
-            "real_time_factor", "peak_rss_mib"]
+            "real_time_factor", "cpu_s", "cores_busy", "peak_rss_mib"]
     lines = [",".join(cols)]
     for e in entries:
         row = {**e, **e["params"], "faults": ";".join(f.get("type", "") for f in e["faults"])}

@@ -91,8 +91,10 @@ def test_generate_writes_bags_and_manifest(tmp_path):
     tach = st.channels["tacho"]
     revs = st.channels["pinion_angle"][-1] / (2 * np.pi)
     assert np.sum(np.diff(tach) > 0) == int(revs)
-    states = [json.loads(m.data) for _, m in read_messages(bag, "/gear_rig/fault/state")]
-    assert states[-1] == truth[-1]
+    msgs = [(t, json.loads(m.data)) for t, m in read_messages(bag, "/gear_rig/fault/state")]
+    assert [m for _, m in msgs] == truth and len(truth) == 2     # at 0 and after 1 s
+    for t, st in msgs:                     # the truth of the time it is logged at, a block end
+        assert t == round(st["time"] * 1e9) and round(st["time"] * 51200) % 512 == 0
     with pytest.raises(ConfigError, match="--out"):                 # nothing overwritten
         dataset.generate(runs, tmp_path / "ds", workers=1)
 
@@ -136,7 +138,7 @@ def test_pipelined_run_writes_the_serial_bag(tmp_path):
     the file's."""
     import hashlib
     prof = {"speed": [[0.0, 400.0], [0.3, 480.0]], "rebuild_rad_s": 20.0}
-    rs = dataset.plan("running", 1, 0.4, seed=5, faults=[CRACK], profile=prof, **KW)[0]
+    rs = dataset.plan("running", 1, 1.1, seed=5, faults=[CRACK], profile=prof, **KW)[0]
     a = dataset.run_one(rs, str(tmp_path / "a"), threads=1)
     b = dataset.run_one(rs, str(tmp_path / "b"), threads=2)
     assert a["sha256"] == b["sha256"] and a["messages"] == b["messages"]

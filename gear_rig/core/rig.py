@@ -491,7 +491,8 @@ class Rig:
         return fault
 
     def fault_state(self, t: float | None = None) -> dict:
-        """Ground truth at ``t`` s (default now: :meth:`gear_rig.core.faults.FaultSet.state`)."""
+        """Ground truth at ``t`` s (:meth:`gear_rig.core.faults.FaultSet.state`; default now,
+        the stepper's clock: with blocks begun ahead of their finish, the last begun)."""
         return self.faults.state(self.stepper.time if t is None else float(t))
 
     def _follow_profile(self, n: int) -> None:
@@ -513,7 +514,8 @@ class Rig:
     # -- stepping ----------------------------------------------------------------------------
     @property
     def sample_index(self) -> int:
-        """Index of the last sample produced (0 before the first block)."""
+        """Index of the last sample stepped (0 before the first block; with blocks begun
+        ahead of their :meth:`finish`, the last begun)."""
         return int(self.stepper.sample)
 
     def step(self, n: int) -> Step:

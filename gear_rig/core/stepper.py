@@ -474,10 +474,12 @@ def _table_terms_loop(yT, Fo, idx, frac, tabs):
 
 
 def _table_terms_py(yT, Fo, idx, frac, tabs):
+    a = 0.0
     for b in range(tabs.shape[0]):
         i, f = idx[b], frac[b][:, None]
         t0 = tabs[b][i]
-        yT += (Fo[:, None] * (t0 + f * (tabs[b][i + 1] - t0))).T
+        a = a + (t0 + f * (tabs[b][i + 1] - t0))
+    yT += (Fo[:, None] * a).T
 
 
 def _cells_loop(x, scale, n, i_out, f_out):
@@ -1114,9 +1116,7 @@ class ModalIntegrator:
         if self.eq.outputs is None:
             return np.zeros((len(Fo), 0))
         O2, OR, y0, Ftab = c["map"]
-        yT = O2.T @ c["X"].T if self.nc else np.zeros((O2.shape[1], len(Fo)))
-        if self.nr:
-            yT += OR @ c["W"].T
+        yT = O2.T @ c["X"].T + OR @ c["W"].T         # (0-sized products give zeros)
         yT += y0[:, None]
         if self.has_mesh and Ftab.shape[0]:
             idx, frac = np.ascontiguousarray(c["idx"]), np.ascontiguousarray(c["frac"])
@@ -1318,6 +1318,7 @@ class Stepper:
         if start == "equilibrium":
             self.integ.equilibrium()
         self.sample = 0
+        self._finished = 0                     # samples made Blocks (finish in begin order)
         self.pending: list = []
         out = self.eq.outputs
         ns = len(out.sensor_names) if out else 0
@@ -1391,7 +1392,7 @@ class Stepper:
         self.set_operating(speed, power, torque)
         self.integ.step_index, self.integ.anchor = 0, (0, 0.0)
         self.integ.equilibrium()
-        self.sample, self.pending = 0, []
+        self.sample, self._finished, self.pending = 0, 0, []
         if self.decimator is not None:
             self.decimator.hist = None
 
@@ -1433,6 +1434,10 @@ class Stepper:
 
     def finish(self, adv: Advanced) -> Block:
         """The output half of :meth:`step` (see :meth:`begin`)."""
+        if adv.first != self._finished:
+            raise ModelError(f"finish: the block after sample {adv.first} is not allowed "
+                             f"now; allowed: the next one begun (after {self._finished})")
+        self._finished = adv.first + adv.n
         return self._block(self.integ.outputs(adv.states), adv)
 
     def state(self) -> dict:
@@ -1446,7 +1451,7 @@ class Stepper:
     def restore(self, state: dict) -> None:
         s = copy.deepcopy(state)
         self.integ.set_state(s["integrator"])
-        self.sample = int(s["sample"])
+        self.sample = self._finished = int(s["sample"])
         self.pending = list(s["pending"])
         if self.decimator is not None:
             self.decimator.hist = s["fir"]

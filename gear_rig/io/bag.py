@@ -158,11 +158,13 @@ class _HashedFile:
         self.f.flush()
 
     def close(self) -> None:
-        self.f.close()
-        if self.hexdigest is None:
-            self._q.put(None)
-            self._t.join()
-            self.hexdigest = self.sha256.hexdigest()
+        try:
+            self.f.close()
+        finally:                               # the helper thread ends whatever happened
+            if self._t.is_alive():
+                self._q.put(None)
+                self._t.join()
+                self.hexdigest = self.sha256.hexdigest()
 
 
 class BagWriter:
@@ -276,7 +278,7 @@ class BagWriter:
             raise KeyError(f"topic {topic!r} was not declared (have {sorted(self._conns)})") \
                 from None
         if not self._pack:
-            for t, d in zip(t_ns, datas):
+            for t, d in zip(t_ns, datas, strict=True):
                 self._writer.write(conn, int(t), b"".join(d) if isinstance(d, tuple) else d)
                 self.counts[topic] += 1
                 self._maybe_close_chunk()
@@ -285,11 +287,12 @@ class BagWriter:
         writer = self._writer
         storage, counts = writer.storage, writer.counts
         pack = _MSG_HEAD.pack
-        for t, d in zip(t_ns, datas):
+        for t, d in zip(t_ns, datas, strict=True):
             t = int(t)
-            parts = d if isinstance(d, tuple) else (d,)
-            size = sum(len(b) if isinstance(b, (bytes, bytearray)) else memoryview(b).nbytes
-                       for b in parts)
+            # bytes views first (raises on a non-contiguous part): nothing is written before
+            parts = [b if isinstance(b, (bytes, bytearray)) else memoryview(b).cast("B")
+                     for b in (d if isinstance(d, tuple) else (d,))]
+            size = sum(len(b) for b in parts)
             chunk = storage.chunk
             bio = chunk.bio
             writer.min_timestamp = min(t, writer.min_timestamp)
@@ -347,6 +350,9 @@ class BagWriter:
         ``(N, columns)``, columns ``names``: sample_index, time, channels; frame
         ``FRAME_ID``), without making the Block (a new layout is made one, and checked)."""
         table = np.asarray(table)
+        if table.ndim != 2 or table.shape[1] != len(names):
+            raise ValueError(f"write_table: a table of {len(names)} columns expected, got "
+                             f"shape {table.shape}")
         if not self._same_block(topic, (tuple(names), table.shape[0], FRAME_ID)):
             self.write_block(topic, Block(
                 stamp_ns=stamp_ns, sample_index=table[:, 0].astype(np.int64), time=table[:, 1],
@@ -396,10 +402,12 @@ class BagWriter:
         """Write the last chunk, the summary, the footer and metadata.yaml (idempotent)."""
         writer, self._writer = self._writer, None
         if writer is not None:
-            writer.close()
-            if self._hashed is not None:
-                self._hashed.close()           # (rosbags closed it: joins the hashing)
-                self.sha256 = self._hashed.hexdigest
+            try:
+                writer.close()
+            finally:
+                if self._hashed is not None:   # (rosbags closed it: joins the hashing)
+                    self._hashed.close()
+                    self.sha256 = self._hashed.hexdigest
 
     def __enter__(self) -> BagWriter:
         return self

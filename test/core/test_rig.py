@@ -166,13 +166,14 @@ def test_rig_steps_running_rgm():
 
 def test_begin_and_finish_in_pipeline_order_give_the_steps():
     """The dataset's pipeline: blocks begun (physics) ahead of their finish (outputs, sensors)
-    give bit for bit what step gives, through a speed ramp (new output maps at each rebuild),
-    a crack and a hammer hit."""
+    give bit for bit what step gives, through speed and torque ramps (new output maps at each
+    rebuild), a crack and a hammer hit; a block finished out of turn is refused."""
     kw = dict(cutoff_hz=5000.0, seed=4, faults=[{"type": "tooth_crack", "tooth": 2,
-                                                 "depth": 0.3, "onset_s": 0.02}])
+                                                 "depth": 0.3, "onset_s": 0.02}],
+              profile={"speed": [[0.0, 500.0], [0.03, 560.0]],
+                       "torque": [[0.0, 100.0], [0.1, 60.0]]})
     a, b = rig.Rig("running", "rgm", **kw), rig.Rig("running", "rgm", **kw)
     for r in (a, b):
-        r.command_speed(560.0, rate=2000.0)
         r.hit("pinion.end", (0.0, 50.0, 0.0), 2e-4, at_s=0.05)
     want = [a.step(512) for _ in range(12)]
     begun = [b.begin(512) for _ in range(3)]
@@ -182,6 +183,7 @@ def test_begin_and_finish_in_pipeline_order_give_the_steps():
         got.append(b.finish(begun.pop(0)))
     got += [b.finish(x) for x in begun]
     assert want[-1].columns["speed"][-1] == 560.0 > want[0].columns["speed"][0]
+    assert want[-1].joints["pinion"][2] < want[0].joints["pinion"][2]        # torque ramp
     assert max(np.abs(w.columns["hammer_force"]).max() for w in want[4:7]) > 0
     for w, g in zip(want, got):
         np.testing.assert_array_equal(w.sample_index, g.sample_index)
@@ -190,7 +192,10 @@ def test_begin_and_finish_in_pipeline_order_give_the_steps():
             np.testing.assert_array_equal(w.columns[c], g.columns[c], err_msg=c)
         for s in w.imu:
             np.testing.assert_array_equal(w.imu[s][1], g.imu[s][1])
-    assert a.fault_state() == b.fault_state()
+    early, late = b.begin(512), b.begin(512)
+    with pytest.raises(rig.ModelError, match="not allowed now"):
+        b.finish(late)
+    assert len(b.finish(early).time) == 512
 
 
 # -- faults in the rig -----------------------------------------------------------------------

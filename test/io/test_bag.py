@@ -358,7 +358,8 @@ def test_packed_records_are_rosbags_own_bytes(tmp_path, chunk_size):
 
     def write(path, pack):
         with BagWriter(path, TOPICS, chunk_size=chunk_size, flush_interval_s=None) as w:
-            w._pack = w._pack and pack
+            assert w._pack                     # else this compares rosbags with itself
+            w._pack = pack
             for k in range(6):
                 b = daq_block(k)
                 w.write_block(DAQ, b)
@@ -381,7 +382,8 @@ def test_packed_records_are_rosbags_own_bytes(tmp_path, chunk_size):
 
 def test_write_table_is_write_block(tmp_path):
     """write_table (the dataset's path: a block as its table, no Block made) writes the bytes
-    write_block does, on the template path and after a change of layout."""
+    write_block does, on the template path and after a change of layout (the template path
+    itself is checked against serialize_cdr above); a table that is not its names is refused."""
     blocks = [daq_block(0), daq_block(1), daq_block(2, n=100), daq_block(3, n=100),
               make_block(2000, 2000 / FS, FS, {"dte": np.arange(N) * 1e-9})]
     with BagWriter(tmp_path / "a", {DAQ: POINTCLOUD2}) as w:
@@ -390,9 +392,21 @@ def test_write_table_is_write_block(tmp_path):
     with BagWriter(tmp_path / "b", {DAQ: POINTCLOUD2}) as w:
         for b in blocks:
             w.write_table(DAQ, b.stamp_ns, b.names, b.table())
+        with pytest.raises(ValueError, match="3 columns expected"):
+            w.write_table(DAQ, 0, b.names, b.table()[:, :-1])
     a = [bytes(d) for _, d in read_messages(tmp_path / "a", DAQ, raw=True)]
     assert a == [bytes(d) for _, d in read_messages(tmp_path / "b", DAQ, raw=True)]
     assert len(a) == len(blocks)
+
+
+def test_a_bad_part_is_refused_before_anything_is_written(tmp_path):
+    with BagWriter(tmp_path / "p", TOPICS) as w:
+        w.write_raw(SPEED, 1, b"\x00\x01\x00\x00" + bytes(8))
+        with pytest.raises((BufferError, TypeError, ValueError)):
+            w.write_raw(SPEED, 2, (b"\x00\x01\x00\x00", np.zeros((4, 4))[:, 0].data))
+        w.write_raw(SPEED, 3, b"\x00\x01\x00\x00" + bytes(8))
+        assert w.counts[SPEED] == 2
+    assert [t for t, _ in read_messages(tmp_path / "p", SPEED, raw=True)] == [1, 3]
 
 
 def test_digest_is_the_sha256_of_the_file(tmp_path):

@@ -2,7 +2,8 @@
 < 1 GiB a run): `gear-rig dataset` of the running scenario with a growing crack.
 
     python bench/bench_dataset.py [--runs 4] [--duration 10] [--workers 1] [--threads 2]
-                                  [--cutoff-hz HZ] [--model elastic] [--dir DIR] [--json]
+                                  [--cutoff-hz HZ] [--model elastic] [--profile YAML]
+                                  [--dir DIR] [--json]
 
 Prints each run's real-time factor (simulated / wall time of the whole run: stepping, sensors,
 the bag written, closed and hashed; the ~8 s model reduction once per worker is shown apart),
@@ -15,6 +16,7 @@ import time
 from pathlib import Path
 
 from gear_rig import dataset
+from gear_rig.core.profile import Profile
 from gear_rig.core.stepper import DEFAULT_CUTOFF_HZ
 
 
@@ -26,6 +28,9 @@ def main() -> None:
     ap.add_argument("--cutoff-hz", type=float, default=None)
     ap.add_argument("--threads", type=int, default=2, choices=(1, 2))
     ap.add_argument("--model", default="elastic")
+    ap.add_argument("--profile", default=None, metavar="YAML",
+                    help="an operating profile file (e.g. config/profile_run_up.yaml) instead "
+                         "of the constant running point; no crack then")
     ap.add_argument("--dir", default=None,
                     help="where the bags go (default: the system's temporary directory; "
                          "/dev/shm keeps the disk's write-back out of the figures)")
@@ -33,9 +38,13 @@ def main() -> None:
     a = ap.parse_args()
     crack = {"type": "tooth_crack", "tooth": 3, "depth": 0.1, "onset_s": 2.0,
              "growth_per_s": 0.02}
-    runs = dataset.plan("running", a.runs, a.duration, seed=0, model=a.model,
-                        sets=dataset.parse_set(["fault.0.depth=0.05:0.3"]), faults=[crack],
-                        cutoff_hz=a.cutoff_hz)
+    if a.profile:
+        runs = dataset.plan("running", a.runs, a.duration, seed=0, model=a.model,
+                            profile=Profile.load(a.profile).to_dict(), cutoff_hz=a.cutoff_hz)
+    else:
+        runs = dataset.plan("running", a.runs, a.duration, seed=0, model=a.model,
+                            sets=dataset.parse_set(["fault.0.depth=0.05:0.3"]), faults=[crack],
+                            cutoff_hz=a.cutoff_hz)
     out = Path(tempfile.mkdtemp(prefix="gear_rig_dataset_bench_", dir=a.dir))
     t0 = time.perf_counter()
     try:

@@ -1058,9 +1058,10 @@ class ModalIntegrator:
             n_y = self.eq.outputs.n_y if self.eq.outputs is not None else 0
             return {"y": np.zeros((0, n_y)), "F": np.zeros(0), "hammer": np.zeros(0),
                     "theta": np.zeros(0)}
+        one = len(chunks) == 1
+        cat = (lambda a: a[0]) if one else np.concatenate
         ys = [self._outputs(c) for c in chunks]
-        cat = (lambda a: a[0]) if len(chunks) == 1 else np.concatenate
-        y = ys[0] if len(ys) == 1 else np.concatenate([v.T for v in ys], axis=1).T
+        y = ys[0] if one else np.concatenate([v.T for v in ys], axis=1).T   # channel-major
         return {"y": y, "F": cat([c["F"] for c in chunks]),
                 "hammer": cat([c["hammer"] for c in chunks]),
                 "theta": cat([c["theta"] for c in chunks])}

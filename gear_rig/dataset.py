@@ -224,6 +224,7 @@ def run_one(rs: RunSpec, out_dir: str, threads: int = 2) -> dict:
     from threadpoolctl import threadpool_limits
 
     from .io.bag import BagWriter, jazzy_typestore
+    from .io.blocks import RESERVED, table as block_table
     _check_threads(threads)
 
     t_build = time.perf_counter()
@@ -260,11 +261,8 @@ def run_one(rs: RunSpec, out_dir: str, threads: int = 2) -> dict:
                      for k in range(0, n_blocks, per)]           # node does
             names = None
             for s in (_pipelined(r, sizes) if threads == 2 else map(r.step, sizes)):
-                names = names or ["sample_index", "time", *s.columns]
-                table = np.empty((len(s.time), len(names)))       # Block.table() of the step
-                table[:, 0], table[:, 1] = s.sample_index, s.time
-                for i, v in enumerate(s.columns.values()):
-                    table[:, 2 + i] = v
+                names = names or [*RESERVED, *s.columns]
+                table = block_table(s.sample_index, s.time, s.columns)
                 for j in range(len(s.time) // rs.block):            # the bag in rig blocks
                     sl = slice(j * rs.block, (j + 1) * rs.block)
                     tb = s.time[sl]

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.signal as sig
@@ -30,6 +31,9 @@ from .sensors import AXES, Accelerometer, SensorSpec
 
 from . import faults as faults_mod
 from .profile import SPEED_RANGE, TORQUE_RANGE, Profile
+
+if TYPE_CHECKING:                          # the stepper imports numba: loaded when a Rig is made
+    from .stepper import Advanced
 
 TACHO_V = 5.0                        # tacho pulse height (V, TTL)
 TACHO_WIDTH = 2.0 * math.pi / 36.0   # pulse width (rad of the pinion: 10 deg)
@@ -522,18 +526,18 @@ class Rig:
         """The next ``n`` samples: ``finish(begin(n))``."""
         return self.finish(self.begin(n))
 
-    def begin(self, n: int) -> tuple:
+    def begin(self, n: int) -> Advanced:
         """The physics half of :meth:`step` (set-points, hits, the integrator:
         :meth:`Stepper.begin`); :meth:`finish` makes the :class:`Step` (outputs, sensor models),
         in the order begun, possibly in another thread."""
         self._follow_profile(int(n))
         hits, self.hits = self.hits, []
-        return self.stepper.begin(int(n), hammer=hits), self.stepper.torque
+        return self.stepper.begin(int(n), hammer=hits)
 
-    def finish(self, begun: tuple) -> Step:
+    def finish(self, adv: Advanced) -> Step:
         """The output half of :meth:`step` (see :meth:`begin`)."""
-        adv, t = begun
         b = self.stepper.finish(adv)
+        t = adv.torque
         ch = b.channels()
         out, imu = {}, {}
         for s in self.sensors:

@@ -1256,11 +1256,13 @@ class Block:
 @dataclass(frozen=True)
 class Advanced:
     """A block stepped by :meth:`Stepper.begin`, not yet made a :class:`Block`: the
-    integrator's raw states, ``n`` samples after sample ``first``, at pinion speed ``speed``."""
+    integrator's raw states, ``n`` samples after sample ``first``, at pinion speed ``speed``
+    and input torque ``torque``."""
     states: object
     n: int
     first: int
     speed: float
+    torque: float
 
 
 class Stepper:
@@ -1429,7 +1431,7 @@ class Stepper:
             hits.append((h, self.eq.point_force(h.node, h.direction, ang)))
         states = self.integ.advance_states(n * self.substeps, hits, fs)
         self.pending = [h for h in self.pending if h.end_time(fs) > t_end]
-        adv = Advanced(states, n, self.sample, self.speed_)
+        adv = Advanced(states, n, self.sample, self.speed_, self.torque_)
         self.sample += n
         return adv
 

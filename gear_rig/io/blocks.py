@@ -38,7 +38,7 @@ import numpy as np
 __all__ = [
     "FRAME_ID", "FLOAT64", "SAMPLE_INDEX", "TIME", "RESERVED", "MAX_EXACT_INDEX",
     "Block", "Stitched", "make_block", "encode", "to_msg", "from_msg", "rosbags_factories",
-    "is_block_msg", "stitch",
+    "is_block_msg", "stitch", "table",
 ]
 
 FRAME_ID = "gear_rig/daq"
@@ -123,8 +123,7 @@ class Block:
 
     def table(self) -> np.ndarray:
         """The ``(N, n_columns)`` float64 table exactly as it travels in ``data``."""
-        cols = [self.sample_index.astype(np.float64), self.time, *self.channels.values()]
-        return np.column_stack(cols) if cols else np.empty((self.n, 0))
+        return table(self.sample_index, self.time, self.channels)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return _column(self, name)
@@ -139,6 +138,16 @@ class Block:
                 and all(np.array_equal(v, other.channels[k]) for k, v in self.channels.items()))
 
     __hash__ = None  # type: ignore[assignment]
+
+
+def table(sample_index: Any, time: Any, channels: Mapping[str, Any]) -> np.ndarray:
+    """The float64 ``(N, 2 + channels)`` table of a block's columns (``sample_index``, ``time``,
+    the channels in order): :meth:`Block.table`, and unchecked, for a writer that has them."""
+    out = np.empty((len(time), 2 + len(channels)))
+    out[:, 0], out[:, 1] = sample_index, time
+    for i, v in enumerate(channels.values()):
+        out[:, 2 + i] = v
+    return out
 
 
 def make_block(first_index: int, t0: float, sample_rate: float,
